@@ -20,6 +20,12 @@ SUBCOMMAND_MODULES: list[str] = [
     "lps.plan",
     "lps.analyze",
     "lps.beacon",
+    "lps.ports",
+    "lps.status",
+    "lps.config",
+    "lps.flash",
+    "lps.log",
+    "lps.export",
 ]
 
 
