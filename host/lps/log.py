@@ -187,7 +187,7 @@ def _run(args: argparse.Namespace) -> int:
         sys.stderr.write("\n")
     print(
         f"logged {stats.lines} lines ({stats.bytes} bytes, {tracker.bad} with a bad checksum) "
-        f"to {out}; stopped by {stats.stopped_by}",
+        f"to {out}; stopped by {stats.stopped_by}; last: {tracker.line()}",
         file=sys.stderr,
     )
     return 1 if stats.stopped_by.startswith("port failed") else 0

@@ -341,15 +341,23 @@ class PtyPeer:
         self.path = os.ttyname(slave)
         self._slave = slave  # kept open so the pty survives the client closing it
         self.received = bytearray()
+        self.sent = bytearray()
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, daemon=True)
         self._thread.start()
 
     def _send(self, data: bytes) -> None:
-        try:
-            os.write(self.master, data)
-        except OSError:
-            pass
+        view = memoryview(data)
+        while view:
+            try:
+                n = os.write(self.master, view)
+            except BlockingIOError:
+                time.sleep(0.001)
+                continue
+            except OSError:
+                return
+            self.sent += view[:n]
+            view = view[n:]
 
     def _run(self) -> None:
         import select
