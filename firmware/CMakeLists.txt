@@ -2,6 +2,7 @@
 add_subdirectory(src/config)
 add_subdirectory(src/codebook)
 add_subdirectory(src/resect)
+add_subdirectory(src/filter)
 add_subdirectory(src/tools)
 add_subdirectory(src/eval)
 add_subdirectory(src/camera)

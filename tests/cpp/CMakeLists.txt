@@ -18,6 +18,7 @@ target_include_directories(lps_test_alloc_counter PUBLIC ${CMAKE_CURRENT_SOURCE_
 target_link_libraries(lps_test_alloc_counter PRIVATE lps_warnings)
 
 add_subdirectory(resect)
+add_subdirectory(filter)
 add_subdirectory(eval)
 add_subdirectory(codebook)
 add_subdirectory(beacond)

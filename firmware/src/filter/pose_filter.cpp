@@ -1,0 +1,276 @@
+// Constant-velocity error-state EKF over T_world_body (method: pose_filter.hpp).
+#include "filter/pose_filter.hpp"
+
+#include <Eigen/Cholesky>
+#include <Eigen/Geometry>
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+#include <string>
+
+#include "resect/estimator.hpp"
+
+namespace lps::filter {
+namespace {
+
+using resect::Mat3;
+using resect::Mat6;
+using resect::Vec3;
+using Vec6 = Eigen::Matrix<double, 6, 1>;
+using Mat6x12 = Eigen::Matrix<double, 6, 12>;
+using Mat12x6 = Eigen::Matrix<double, 12, 6>;
+
+// Error-state block offsets.
+constexpr int kP = 0, kV = 3, kTheta = 6, kOmega = 9;
+
+Mat3 skew(const Vec3& v) {
+  Mat3 m;
+  m << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
+  return m;
+}
+
+// exp([phi]x), Rodrigues; Taylor terms below 1e-4 rad keep it exact to rounding.
+Mat3 so3_exp(const Vec3& phi) {
+  const double t2 = phi.squaredNorm();
+  const Mat3 k = skew(phi);
+  double a, b;  // sin(t)/t, (1 - cos(t))/t^2
+  if (t2 < 1e-8) {
+    a = 1.0 - t2 / 6.0;
+    b = 0.5 - t2 / 24.0;
+  } else {
+    const double t = std::sqrt(t2);
+    a = std::sin(t) / t;
+    b = (1.0 - std::cos(t)) / t2;
+  }
+  return Mat3::Identity() + a * k + b * k * k;
+}
+
+// log of a rotation as a rotation vector, through the quaternion (well-conditioned up to pi).
+Vec3 so3_log(const Mat3& r) {
+  Eigen::Quaterniond q(r);
+  if (q.w() < 0) q.coeffs() = -q.coeffs();
+  const double n = q.vec().norm();
+  if (n < 1e-9) return (2.0 / q.w()) * q.vec();
+  return (2.0 * std::atan2(n, q.w()) / n) * q.vec();
+}
+
+// Right Jacobian of SO(3): exp(phi + d) ~= exp(phi) exp(Jr(phi) d).
+Mat3 so3_right_jacobian(const Vec3& phi) {
+  const double t2 = phi.squaredNorm();
+  const Mat3 k = skew(phi);
+  double a, b;  // (1 - cos(t))/t^2, (t - sin(t))/t^3
+  if (t2 < 1e-8) {
+    a = 0.5 - t2 / 24.0;
+    b = 1.0 / 6.0 - t2 / 120.0;
+  } else {
+    const double t = std::sqrt(t2);
+    a = (1.0 - std::cos(t)) / t2;
+    b = (t - std::sin(t)) / (t2 * t);
+  }
+  return Mat3::Identity() - a * k + b * k * k;
+}
+
+// Exact discrete noise of a double integrator driven by white noise of spectral density q.
+void add_integrator_noise(Mat12* p, int x, int xdot, int axis, double q, double dt) {
+  const double dt2 = dt * dt;
+  (*p)(x + axis, x + axis) += q * dt2 * dt / 3.0;
+  (*p)(x + axis, xdot + axis) += q * dt2 / 2.0;
+  (*p)(xdot + axis, x + axis) += q * dt2 / 2.0;
+  (*p)(xdot + axis, xdot + axis) += q * dt;
+}
+
+// The constant-velocity model over dt seconds (dt >= 0), state and covariance.
+void propagate(const FilterConfig& c, double dt, FilterState* s) {
+  if (dt <= 0) return;
+  const Vec3 phi = s->angular_rate_body_rps * dt;
+  const Mat3 step = so3_exp(phi);
+  Mat12 f = Mat12::Identity();
+  f.block<3, 3>(kP, kV) = Mat3::Identity() * dt;
+  f.block<3, 3>(kTheta, kTheta) = step.transpose();
+  f.block<3, 3>(kTheta, kOmega) = so3_right_jacobian(phi) * dt;
+
+  s->pose.position_m += s->velocity_world_mps * dt;
+  s->pose.R_world_body = s->pose.R_world_body * step;
+  Mat12 p = f * s->covariance * f.transpose();
+  for (int i = 0; i < 3; ++i) {
+    add_integrator_noise(&p, kP, kV, i, i < 2 ? c.accel_psd_horizontal : c.accel_psd_vertical, dt);
+    add_integrator_noise(&p, kTheta, kOmega, i, c.angular_accel_psd, dt);
+  }
+  s->covariance = 0.5 * (p + p.transpose());
+}
+
+double seconds(std::int64_t dt_ns) { return static_cast<double>(dt_ns) * 1e-9; }
+
+bool is_rotation(const Mat3& r) {
+  return (r.transpose() * r - Mat3::Identity()).cwiseAbs().maxCoeff() < 1e-6 && r.determinant() > 0;
+}
+
+[[noreturn]] void bad_field(const char* field, double value, const char* hint) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.17g", value);
+  throw std::invalid_argument(std::string("filter config ") + field + " = " + buf + ": " + hint);
+}
+
+}  // namespace
+
+void FilterConfig::validate() const {
+  const auto psd = [](const char* field, double v) {
+    if (!(v >= 0 && std::isfinite(v))) bad_field(field, v, "need a finite spectral density >= 0");
+  };
+  psd("accel_psd_horizontal", accel_psd_horizontal);
+  psd("accel_psd_vertical", accel_psd_vertical);
+  psd("angular_accel_psd", angular_accel_psd);
+  if (!(max_coast_s > 0 && max_coast_s <= 60))
+    bad_field("max_coast_s", max_coast_s, "need 0 < s <= 60 (seconds of prediction without a fix)");
+  if (!(gate_probability >= 1e-12 && gate_probability <= 0.5))
+    bad_field("gate_probability", gate_probability,
+              "need 1e-12 <= p <= 0.5 (the fraction of good fixes the gate may reject)");
+  if (reinit_after_rejections < 1)
+    bad_field("reinit_after_rejections", reinit_after_rejections, "need at least 1");
+  if (!(init_velocity_sigma_mps > 0 && std::isfinite(init_velocity_sigma_mps)))
+    bad_field("init_velocity_sigma_mps", init_velocity_sigma_mps, "need a finite sigma > 0");
+  if (!(init_rate_sigma_rps > 0 && std::isfinite(init_rate_sigma_rps)))
+    bad_field("init_rate_sigma_rps", init_rate_sigma_rps, "need a finite sigma > 0");
+}
+
+std::string_view to_string(UpdateResult result) {
+  switch (result) {
+    case UpdateResult::kInitialized:
+      return "initialized";
+    case UpdateResult::kAccepted:
+      return "accepted";
+    case UpdateResult::kGated:
+      return "gated";
+    case UpdateResult::kReinitialized:
+      return "reinitialized";
+    case UpdateResult::kInvalid:
+      return "invalid";
+  }
+  return "unknown";
+}
+
+resect::Vec3 FilterState::position_sigma_m() const {
+  return covariance.diagonal().head<3>().cwiseMax(0.0).cwiseSqrt();
+}
+
+resect::Mat6 FilterState::pose_covariance() const {
+  Mat6 c;
+  c.block<3, 3>(0, 0) = covariance.block<3, 3>(kP, kP);
+  c.block<3, 3>(0, 3) = covariance.block<3, 3>(kP, kTheta);
+  c.block<3, 3>(3, 0) = covariance.block<3, 3>(kTheta, kP);
+  c.block<3, 3>(3, 3) = covariance.block<3, 3>(kTheta, kTheta);
+  return c;
+}
+
+PoseFilter::PoseFilter(FilterConfig config) : config_(config) {
+  config_.validate();
+  gate_threshold_ = resect::chi2_quantile_upper(6, config_.gate_probability);
+  max_coast_ns_ = std::llround(config_.max_coast_s * 1e9);
+}
+
+void PoseFilter::reset() {
+  initialized_ = false;
+  state_ = FilterState{};
+  last_fix_t_ns_ = 0;
+  consecutive_rejections_ = 0;
+  last_nis_ = 0;
+}
+
+void PoseFilter::initialize(const PoseMeasurement& m) {
+  FilterState s;
+  s.t_ns = m.t_ns;
+  s.pose = m.pose;
+  const Mat6 c = 0.5 * (m.covariance + m.covariance.transpose());
+  s.covariance.setZero();
+  s.covariance.block<3, 3>(kP, kP) = c.block<3, 3>(0, 0);
+  s.covariance.block<3, 3>(kP, kTheta) = c.block<3, 3>(0, 3);
+  s.covariance.block<3, 3>(kTheta, kP) = c.block<3, 3>(3, 0);
+  s.covariance.block<3, 3>(kTheta, kTheta) = c.block<3, 3>(3, 3);
+  const double sv2 = config_.init_velocity_sigma_mps * config_.init_velocity_sigma_mps;
+  const double sw2 = config_.init_rate_sigma_rps * config_.init_rate_sigma_rps;
+  s.covariance.block<3, 3>(kV, kV) = Mat3::Identity() * sv2;
+  s.covariance.block<3, 3>(kOmega, kOmega) = Mat3::Identity() * sw2;
+  state_ = s;
+  initialized_ = true;
+  last_fix_t_ns_ = m.t_ns;
+  consecutive_rejections_ = 0;
+  last_nis_ = 0;
+}
+
+UpdateResult PoseFilter::update(const PoseMeasurement& m) noexcept {
+  const Mat3& r_meas = m.pose.R_world_body;
+  if (!m.pose.position_m.allFinite() || !r_meas.allFinite() || !m.covariance.allFinite() ||
+      !is_rotation(r_meas))
+    return UpdateResult::kInvalid;
+  const Mat6 noise = 0.5 * (m.covariance + m.covariance.transpose());
+  const Eigen::LLT<Mat6> noise_llt(noise);
+  if (noise_llt.info() != Eigen::Success) return UpdateResult::kInvalid;
+
+  if (!initialized_) {
+    initialize(m);
+    return UpdateResult::kInitialized;
+  }
+  if (m.t_ns < last_fix_t_ns_) return UpdateResult::kInvalid;
+  if (m.t_ns - state_.t_ns > max_coast_ns_ ||
+      consecutive_rejections_ >= config_.reinit_after_rejections) {
+    initialize(m);
+    return UpdateResult::kReinitialized;
+  }
+
+  FilterState s = state_;
+  propagate(config_, seconds(m.t_ns - s.t_ns), &s);
+
+  Vec6 y;
+  y.head<3>() = m.pose.position_m - s.pose.position_m;
+  y.tail<3>() = so3_log(s.pose.R_world_body.transpose() * r_meas);
+  Mat6x12 h = Mat6x12::Zero();
+  h.block<3, 3>(0, kP).setIdentity();
+  h.block<3, 3>(3, kTheta).setIdentity();
+  const Mat12x6 pht = s.covariance * h.transpose();
+  const Mat6 innovation_cov = h * pht + noise;
+  const Eigen::LLT<Mat6> s_llt(innovation_cov);
+  if (s_llt.info() != Eigen::Success) return UpdateResult::kInvalid;
+  const double nis = y.dot(s_llt.solve(y));
+  last_fix_t_ns_ = m.t_ns;
+  last_nis_ = nis;
+  if (!(nis <= gate_threshold_)) {
+    ++consecutive_rejections_;
+    return UpdateResult::kGated;
+  }
+
+  const Mat12x6 k = s_llt.solve(pht.transpose()).transpose();
+  const Vec12 dx = k * y;
+  const Mat12 ikh = Mat12::Identity() - k * h;
+  Mat12 p = ikh * s.covariance * ikh.transpose() + k * noise * k.transpose();
+
+  s.pose.position_m += dx.segment<3>(kP);
+  s.velocity_world_mps += dx.segment<3>(kV);
+  const Vec3 dtheta = dx.segment<3>(kTheta);
+  s.pose.R_world_body =
+      Eigen::Quaterniond(s.pose.R_world_body * so3_exp(dtheta)).normalized().toRotationMatrix();
+  s.angular_rate_body_rps += dx.segment<3>(kOmega);
+  // The remaining attitude error is now about the corrected attitude: e_new = Jr(dtheta) e.
+  const Mat3 g = so3_right_jacobian(dtheta);
+  p.middleRows<3>(kTheta) = g * p.middleRows<3>(kTheta);
+  p.middleCols<3>(kTheta) = p.middleCols<3>(kTheta) * g.transpose();
+  s.covariance = 0.5 * (p + p.transpose());
+  s.t_ns = m.t_ns;
+  s.age_s = 0;
+  s.coasting = false;
+  state_ = s;
+  consecutive_rejections_ = 0;
+  return UpdateResult::kAccepted;
+}
+
+std::optional<FilterState> PoseFilter::predict(std::int64_t t_ns) const noexcept {
+  if (!initialized_ || t_ns < state_.t_ns || t_ns - state_.t_ns > max_coast_ns_)
+    return std::nullopt;
+  FilterState s = state_;
+  propagate(config_, seconds(t_ns - s.t_ns), &s);
+  s.t_ns = t_ns;
+  s.age_s = seconds(t_ns - state_.t_ns);
+  s.coasting = t_ns > state_.t_ns;
+  return s;
+}
+
+}  // namespace lps::filter
