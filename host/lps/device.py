@@ -42,6 +42,7 @@ DEFAULT_WINDOW = 16  # chunks in flight: ~3.4 kB, below a UART driver's 4 kB rec
 DEFAULT_UNLOCK_CODE = "lps"
 _FORBIDDEN = set(",*$!\\^~")
 _POLL_S = 0.05
+_ERR_GRACE_S = 0.3  # how long our own reply may trail an ERR meant for an earlier line
 
 # Reasons (docs/protocol.md table) and what the user can do about each.
 REASONS = {
@@ -288,9 +289,11 @@ def request(
 ) -> Reply:
     """Sends one request and returns its ACK; raises DeviceNak on a NAK, LpsError on silence.
 
-    A request is re-sent on silence and when the device says it arrived damaged (ERR CHECKSUM):
+    A request is re-sent on silence and when the device says a line arrived damaged (`ERR`):
     every request of the protocol may be repeated (a repeated chunk is acknowledged again, a
-    repeated BEGIN resumes), except COMMIT, which `commit` handles.
+    repeated BEGIN resumes), except COMMIT, which `commit` handles. An `ERR` reply cannot say
+    which line it was for (garbage on the line before our request gets one too), so after one
+    we wait a little longer for our own reply before sending again.
     """
     command = str(fields[0])
     for value in fields[1:]:
@@ -301,17 +304,21 @@ def request(
     while True:
         tries += 1
         _write(dev, frame)
-        reply = _read_reply(dev, (command,), time.monotonic() + timeout, stats)
+        deadline = time.monotonic() + timeout
+        err: DeviceNak | None = None
+        while True:
+            reply = _read_reply(dev, (command,), deadline, stats)
+            if reply is None or reply[1] != "ERR":
+                break
+            err = _nak(reply)
+            deadline = min(deadline, time.monotonic() + min(timeout, _ERR_GRACE_S))
         if reply is None:
             if tries > retries:
-                raise _slow_error(command, timeout, tries, stats)
+                raise err or _slow_error(command, timeout, tries, stats)
             continue
         if reply[2] == "ACK":
             return Reply(reply[1], tuple(reply[3:]))
-        nak = _nak(reply)
-        if reply[1] == "ERR" and nak.reason == "CHECKSUM" and tries <= retries:
-            continue
-        raise nak
+        raise _nak(reply)
 
 
 # ---------------------------------------------------------------------------------------------
