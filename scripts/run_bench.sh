@@ -11,3 +11,4 @@ timed "$build/bench/bench_resect"
 run "$build/bench/bench_resect_success"
 timed "$build/bench/bench_detect"
 run bash bench/beacond_lateness.sh "$build" 10
+run .venv/bin/python bench/host_tools_bench.py --build "$build" --log-seconds "${BENCH_LOG_SECONDS:-10}" --flash-mb "${BENCH_FLASH_MB:-10}"
