@@ -15,3 +15,6 @@ target_link_libraries(lps-sim PRIVATE lps_sim lps_source lps_warnings)
 
 add_executable(lps-nmea-sample lps_nmea_sample_main.cpp)
 target_link_libraries(lps-nmea-sample PRIVATE lps_nmea lps_warnings)
+
+add_executable(lpsd lpsd_main.cpp)
+target_link_libraries(lpsd PRIVATE lps_lpsd lps_warnings)

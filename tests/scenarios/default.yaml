@@ -1,8 +1,9 @@
-# default: noon, a tractor driving a 100 m beacon grid, IMX296-class global-shutter camera.
-# The camera stands in for hardware/vehicle's (not yet written): Sony IMX296 (1456x1088,
-# 3.45 um, global shutter, 10 bit) behind a 6 mm f/2 lens with a 10 nm 455 nm bandpass filter,
-# windowed to a 1456x96 band on the horizon at 300 fps (60 fps full frame). Later issues use
-# this scenario as their default; see docs/scenarios.md.
+# default: noon, a tractor driving a pass across a field with a 100 m beacon grid (4 x 3
+# beacons, 300 m x 200 m), the default vehicle camera of hardware/vehicle/cameras.yaml: Sony
+# IMX296 (1456x1088, 3.45 um, global shutter, 10 bit) behind a 2.8 mm f/2 M12 lens (83.7 deg
+# horizontal field of view) with a 10 nm 455 nm bandpass filter, windowed to a 1456x96 band on
+# the horizon at 300 fps (60 fps full frame). The pass at 12 km/h keeps at least four beacons
+# in view. lpsd's firmware/config/default.yaml runs it; see docs/scenarios.md.
 name: default
 seed: 1
 frames: 300
@@ -10,11 +11,11 @@ beacons:
   camera_fps: 300
   frames_per_chip: 2
   led: {radiant_flux_w: 0.5, peak_nm: 455, fwhm_nm: 20, pattern: omni}
-  grid: {origin_m: [0, 0, 2.0], spacing_m: 100, nx: 3, ny: 3, first_id: 0}
+  grid: {origin_m: [0, 0, 2.0], spacing_m: 100, nx: 4, ny: 3, first_id: 0}
   clock: {offsets: random, drift_ppm_sigma: 20}
 optics:
-  camera: {model: pinhole, fx: 1739.13, fy: 1739.13, cx: 727.5, cy: 543.5}
-  focal_length_mm: 6.0
+  camera: {model: pinhole, fx: 811.6, fy: 811.6, cx: 727.5, cy: 543.5}
+  focal_length_mm: 2.8
   f_number: 2.0
   transmission: 0.9
   filter: {center_nm: 455, fwhm_nm: 10, peak_transmission: 0.9}
@@ -49,5 +50,5 @@ vehicle:
   T_body_camera: {position_m: [1.0, 0, 2.5], rpy_deg: [0, 0, 0]}
   trajectory:
     waypoints:
-      - {t_s: 0, position_m: [-30, 50, 0], rpy_deg: [0, 0, 0]}
-      - {t_s: 60, position_m: [150, 50, 0], rpy_deg: [0, 0, 0]}
+      - {t_s: 0, position_m: [-60, 70, 0], rpy_deg: [0, 0, 0]}
+      - {t_s: 60, position_m: [140, 70, 0], rpy_deg: [0, 0, 0]}

@@ -235,7 +235,9 @@ std::string_view MaintenanceServer::handle(std::string_view body, std::int64_t n
     if (e == StoreError::kNoPrevious) return nak(cmd, Reason::kNoPrevious, args[0]);
     if (e != StoreError::kNone) return nak(cmd, Reason::kStore, to_string(e));
     unlocked_at_ns_ = now_ns;
-    return ack(cmd, {args[0]});
+    const std::string_view reply = ack(cmd, {args[0]});
+    backend_.committed(*kind);
+    return reply;
   }
   return nak(field_safe(cmd) ? cmd : "ERR", Reason::kUnknownCommand);
 }
@@ -332,13 +334,24 @@ std::string_view MaintenanceServer::upload_commit(std::int64_t now_ns) {
     return nak(cmd, Reason::kSha256);
   }
   const FileKind kind = upload_->kind;
+  std::string why;
+  if (backend_.check_upload(kind, store_.staging_path(kind), &why) != Reason::kOk) {
+    drop_upload();
+    for (char& c : why)
+      if (c < 0x20 || c > 0x7e || std::string_view(",*$!\\^~").find(c) != std::string_view::npos)
+        c = ' ';
+    if (why.size() > 80) why.resize(80);
+    return nak(cmd, Reason::kBadValue, why);
+  }
   const StoreError e = store_.commit(upload_->sha);
   const std::uint64_t size = upload_->size;
   drop_upload();
   if (e == StoreError::kSha256) return nak(cmd, Reason::kSha256);
   if (e != StoreError::kNone) return nak(cmd, Reason::kStore, to_string(e));
   unlocked_at_ns_ = now_ns;
-  return ack(cmd, {to_string(kind), num_text(size)});
+  const std::string_view reply = ack(cmd, {to_string(kind), num_text(size)});
+  backend_.committed(kind);
+  return reply;
 }
 
 }  // namespace lps::protocol

@@ -60,6 +60,15 @@ class MaintenanceBackend {
   // "key=value" fields separated by commas, into out; returns the length.
   virtual std::size_t status(std::span<char> out) = 0;
   virtual std::string_view version() = 0;
+  // Before COMMIT makes an upload current: the complete staged file (its SHA-256 already checked)
+  // is at staged_path. Return kOk to commit, or kBadValue with a printable reason in detail
+  // (a beacon map with duplicate IDs, a calibration for another sensor size): nothing changes.
+  virtual Reason check_upload(FileKind kind, const std::string& staged_path, std::string* detail) {
+    (void)kind, (void)staged_path, (void)detail;
+    return Reason::kOk;
+  }
+  // After a COMMIT or ROLLBACK made a new file current (the reply is already built).
+  virtual void committed(FileKind kind) { (void)kind; }
 };
 
 struct MaintenanceConfig {

@@ -1,0 +1,711 @@
+// lpsd's daemon loop: see daemon.hpp.
+#include "lpsd/daemon.hpp"
+
+#include <signal.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <stdexcept>
+
+#include "resect/geometry.hpp"
+#include "sim/scenario.hpp"
+#include "sim/synthetic_camera.hpp"
+#if defined(LPS_HAVE_LIBCAMERA)
+#include "source/libcamera_source.hpp"
+#endif
+#include "source/replay_source.hpp"
+
+namespace lps::lpsd {
+namespace {
+
+namespace fs = std::filesystem;
+
+std::int64_t clock_ns(clockid_t id) {
+  timespec ts{};
+  clock_gettime(id, &ts);
+  return static_cast<std::int64_t>(ts.tv_sec) * 1'000'000'000 + ts.tv_nsec;
+}
+std::int64_t mono_ns() { return clock_ns(CLOCK_MONOTONIC); }
+
+// CLOCK_REALTIME - CLOCK_MONOTONIC, from a monotonic reading bracketing the realtime one.
+std::int64_t realtime_offset_ns() {
+  const std::int64_t a = clock_ns(CLOCK_MONOTONIC);
+  const std::int64_t r = clock_ns(CLOCK_REALTIME);
+  const std::int64_t b = clock_ns(CLOCK_MONOTONIC);
+  return r - (a + (b - a) / 2);
+}
+
+void sleep_until(std::int64_t deadline_ns) {
+  timespec ts{};
+  ts.tv_sec = deadline_ns / 1'000'000'000;
+  ts.tv_nsec = deadline_ns % 1'000'000'000;
+  while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
+  }
+}
+
+std::size_t put(std::span<char> out, std::size_t at, std::string_view s) {
+  const std::size_t n = std::min(s.size(), out.size() > at ? out.size() - at : 0);
+  std::memcpy(out.data() + at, s.data(), n);
+  return at + n;
+}
+
+std::string fmt(double v, int decimals) {
+  char b[40];
+  std::snprintf(b, sizeof b, "%.*f", decimals, v);
+  return b;
+}
+
+std::optional<double> parse_number(std::string_view s) {
+  double v = 0;
+  const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
+  if (r.ec != std::errc() || r.ptr != s.data() + s.size() || !std::isfinite(v)) return std::nullopt;
+  return v;
+}
+
+bool file_exists(const std::string& p) {
+  struct stat st {};
+  return !p.empty() && ::stat(p.c_str(), &st) == 0 && S_ISREG(st.st_mode);
+}
+
+// The synthetic camera's beacons must be where the map says (a survey error is a real thing to
+// simulate, so a difference is reported, not refused).
+void compare_map_with_scenario(const map::BeaconMap& m, const sim::Scenario& s) {
+  for (const sim::Beacon& b : s.beacons.beacons) {
+    const map::MapBeacon* mb = m.find(b.id);
+    if (!mb) {
+      std::fprintf(stderr, "lpsd: warning: scenario beacon %u is not in the beacon map\n", b.id);
+    } else if ((mb->position_m - b.position_m).norm() > 0.01) {
+      std::fprintf(stderr, "lpsd: warning: beacon %u is %.3f m from where the map puts it\n", b.id,
+                   (mb->position_m - b.position_m).norm());
+    }
+  }
+}
+
+}  // namespace
+
+std::unique_ptr<serial::SerialLink> open_link(const std::string& spec, int baud) {
+  if (spec == "-") return std::make_unique<serial::SerialLink>(serial::SerialLink::open_stdout());
+  if (spec.rfind("pty:", 0) == 0)
+    return std::make_unique<serial::SerialLink>(serial::SerialLink::open_pty(spec.substr(4), baud));
+  if (spec.rfind("file:", 0) == 0)
+    return std::make_unique<serial::SerialLink>(serial::SerialLink::open_file(spec.substr(5)));
+  return std::make_unique<serial::SerialLink>(serial::SerialLink::open_device(spec, baud));
+}
+
+Daemon::Daemon(const DaemonOptions& options) : options_(options) {
+  config_ = load_config(options_.config_path);
+  if (options_.serial) config_.serial_port = *options_.serial;
+  if (options_.baud) {
+    if (!serial::supported_baud(*options_.baud))
+      throw ConfigError("--baud " + std::to_string(*options_.baud) + ": not a supported rate (" +
+                        serial::supported_bauds() + ")");
+    config_.baud = *options_.baud;
+  }
+  if (options_.store_dir) config_.maintenance.store_dir = *options_.store_dir;
+
+  // The store: uploads land here; its map and calibration win over the config's paths.
+  std::string store_dir = config_.maintenance.store_dir;
+  const bool have_store = !store_dir.empty();
+  if (!have_store) {
+    char tmpl[] = "/tmp/lpsd-nostore-XXXXXX";
+    if (!mkdtemp(tmpl)) throw std::runtime_error("mkdtemp failed");
+    store_dir = tmpl;
+  }
+  std::error_code ec;
+  fs::create_directories(store_dir, ec);
+  if (ec) throw ConfigError("maintenance.store_dir " + store_dir + ": " + ec.message());
+  protocol::FileStoreConfig sc;
+  sc.directory = store_dir;
+  store_ = std::make_unique<protocol::FileStore>(sc);
+  if (!have_store) store_->config();  // uploads are refused in check_upload
+
+  const std::string stored_map = have_store ? store_->current_path(protocol::FileKind::kMap) : "";
+  map_ = std::make_unique<map::BeaconMap>(
+      map::load_beacon_map(file_exists(stored_map) ? stored_map : config_.map_file));
+  const std::string stored_cal =
+      have_store ? store_->current_path(protocol::FileKind::kCalibration) : "";
+  try {
+    rig_ = std::make_unique<camera::Rig>(camera::build_rig(
+        file_exists(stored_cal) ? camera::load_rig_config(stored_cal) : config_.rig));
+  } catch (const camera::CalibrationError& e) {
+    throw ConfigError(e.what());
+  }
+
+  DetectionParams det;
+  switch (config_.source.kind) {
+    case SourceKind::kSynthetic: {
+      scenario_ = std::make_unique<sim::Scenario>(sim::load_scenario(config_.source.scenario));
+      sim::Scenario& s = *scenario_;
+      s.frames = 0;  // lpsd runs until told to stop
+      // Put simulated time on this machine's monotonic clock.
+      s.start_time_ns = mono_ns() + 200'000'000;
+      det.noise = {s.sensor.dn_per_e(), s.sensor.read_noise_e * s.sensor.dn_per_e(),
+                   s.sensor.black_level_dn};
+      det.psf_sigma_px = s.optics.psf_sigma_px;
+      det.code = s.beacons.code;
+      det.chip_period_ns = s.beacons.chip_period_s() * 1e9;
+      det.frames_per_chip = s.beacons.frames_per_chip;
+      if ((config_.beacons.camera_fps && *config_.beacons.camera_fps != s.beacons.camera_fps) ||
+          (config_.beacons.frames_per_chip &&
+           *config_.beacons.frames_per_chip != s.beacons.frames_per_chip))
+        throw ConfigError(config_.source_file +
+                          ": beacons timing differs from the scenario's beacons (camera_fps " +
+                          fmt(s.beacons.camera_fps, 1) + ", frames_per_chip " +
+                          std::to_string(s.beacons.frames_per_chip) + ")");
+      compare_map_with_scenario(*map_, s);
+      readout_line_ns_ = s.sensor.line_time_us * 1e3;
+      source_ = std::make_unique<sim::SyntheticCamera>(s);
+      source_text_ = "synthetic";
+      trajectory_ = std::make_unique<sim::TrajectoryModel>(s.vehicle, s.scene.vibration, s.seed);
+      break;
+    }
+    case SourceKind::kReplay: {
+      source::ReplayConfig rc;
+      rc.path = config_.source.replay;
+      source_ = std::make_unique<source::ReplaySource>(rc);
+      source_text_ = "replay";
+      break;
+    }
+    case SourceKind::kLibcamera: {
+#if defined(LPS_HAVE_LIBCAMERA)
+      source::LibcameraConfig lc;
+      lc.camera = config_.source.camera;
+      lc.mode_width = config_.source.mode_width;
+      lc.mode_height = config_.source.mode_height;
+      lc.bit_depth = config_.source.bit_depth;
+      lc.exposure_us = config_.source.exposure_us;
+      lc.analogue_gain = config_.source.analogue_gain;
+      const auto period_us =
+          static_cast<std::int64_t>(std::llround(1e6 / config_.source.frame_rate_hz));
+      lc.frame_duration_min_us = lc.frame_duration_max_us = period_us;
+      lc.sensor_subdev = config_.source.sensor_subdev;
+      lc.rolling_shutter = config_.source.rolling_shutter;
+      lc.line_time_ns = config_.source.line_time_ns;
+      source_ = std::make_unique<source::LibcameraSource>(lc);
+      source_text_ = "libcamera";
+      break;
+#else
+      throw ConfigError(config_.source_file +
+                        ": source.kind libcamera: this lpsd was built without libcamera "
+                        "(configure with -DLPS_WITH_HARDWARE=ON)");
+#endif
+    }
+  }
+  if (config_.source.kind != SourceKind::kSynthetic) {
+    const double dn = *config_.detection.dn_per_e;
+    det.noise = {dn, *config_.detection.read_noise_e * dn, *config_.detection.black_level_dn};
+    det.chip_period_ns = static_cast<double>(
+        std::llround(*config_.beacons.frames_per_chip * 1e9 / *config_.beacons.camera_fps));
+    det.frames_per_chip = *config_.beacons.frames_per_chip;
+  }
+  if (config_.detection.psf_sigma_px) det.psf_sigma_px = *config_.detection.psf_sigma_px;
+  det.reject_one_frame_events = config_.detection.reject_one_frame_events;
+  realtime_ =
+      config_.source.pace == Pacing::kRealtime || config_.source.kind == SourceKind::kLibcamera;
+
+  const source::SensorInfo& info = source_->sensor();
+  sensor_text_ = std::to_string(info.full_width) + "x" + std::to_string(info.full_height);
+  PipelineConfig pc;
+  pc.epoch_period_ns = static_cast<std::int64_t>(std::llround(1e9 / config_.rate_hz));
+  pc.estimator = config_.estimator;
+  pc.filter = config_.filter;
+  pc.min_bearing_sigma_rad = config_.min_bearing_sigma_deg * M_PI / 180.0;
+  pc.motion_compensation = config_.motion_compensation;
+  try {
+    pipeline_ = std::make_unique<Pipeline>(*map_, *rig_, info, det, pc);
+  } catch (const std::invalid_argument& e) {
+    throw ConfigError(config_.source_file + ": " + e.what());
+  }
+  if (config_.detection.window_control)
+    windows_ = std::make_unique<decode::WindowController>(info.full_width, info.full_height);
+  writer_ = std::make_unique<nmea::EpochWriter>(config_.output, geo::LocalFrame(map_->origin()));
+
+  link_ = open_link(config_.serial_port, config_.baud);
+  // The line must carry the epochs: a worst-case epoch at the rate within 90 % of the baud.
+  {
+    nmea::EpochInput in;
+    in.utc_ns = 1'800'000'000'000'000'000;
+    in.integrity = nmea::Integrity::kValidated;
+    in.velocity_world_mps = geo::Vec3(-12.345, -12.345, 0);
+    in.position_covariance_world_m2 = geo::Mat3::Identity() * 1e-4;
+    in.rpy_sigma_rad = geo::Vec3::Constant(1e-3);
+    in.age_s = 0.1;
+    in.yaw_rate_dps = -12.3;
+    in.beacons_used = 12;
+    in.protection_level_m = 1.234;
+    if (writer_->build(in) == nmea::EpochStatus::kOk) {
+      const double load = link_->line_seconds(writer_->view().size()) * config_.rate_hz;
+      if (load > 0.9)
+        throw ConfigError("serial link: " + std::to_string(writer_->view().size()) +
+                          "-byte epochs at " + fmt(config_.rate_hz, 1) + " Hz need " +
+                          fmt(100 * load, 0) + " % of " + std::to_string(config_.baud) +
+                          " baud (raise serial.baud or lower output.rate_hz)");
+    }
+  }
+  if (!options_.truth_path.empty()) {
+    if (!trajectory_)
+      throw ConfigError("--truth needs the synthetic source (only a simulation knows the truth)");
+    truth_ = std::fopen(options_.truth_path.c_str(), "w");
+    if (!truth_) throw ConfigError("--truth " + options_.truth_path + ": " + std::strerror(errno));
+    std::fputs("t_utc_ns,x_m,y_m,z_m,roll_deg,pitch_deg,yaw_deg\n", truth_);
+  }
+  protocol::MaintenanceConfig mc;
+  mc.unlock_code = have_store ? config_.maintenance.unlock_code : "";
+  mc.unlock_timeout_ns = static_cast<std::int64_t>(config_.maintenance.unlock_timeout_s * 1e9);
+  protocol::MaintenanceBackend& backend = *this;
+  server_ = std::make_unique<protocol::MaintenanceServer>(mc, backend, *store_);
+  if (!options_.quiet)
+    std::fprintf(stderr, "lpsd: %s, %s %s, %zu beacons, output %s at %.1f Hz on %s\n", kVersion,
+                 source_text_.c_str(), sensor_text_.c_str(), map_->beacons().size(),
+                 config_.output_profile.c_str(), config_.rate_hz, link_->description().c_str());
+}
+
+Daemon::~Daemon() {
+  if (truth_) std::fclose(truth_);
+}
+
+bool Daemon::apply_output(const nmea::OutputConfig& out, double rate_hz) {
+  try {
+    out.validate();
+    if (rate_hz > max_rate_hz(config_.output_profile) || rate_hz < 0.1) return false;
+    const double period_cs = 100.0 / rate_hz;
+    if (std::fabs(period_cs - std::round(period_cs)) > 1e-9) return false;
+    auto w = std::make_unique<nmea::EpochWriter>(out, geo::LocalFrame(map_->origin()));
+    writer_ = std::move(w);
+  } catch (const std::exception&) {
+    return false;
+  }
+  config_.output = out;
+  config_.rate_hz = rate_hz;
+  pipeline_->set_epoch_period(static_cast<std::int64_t>(std::llround(1e9 / rate_hz)));
+  return true;
+}
+
+std::optional<std::size_t> Daemon::get_parameter(std::string_view name, std::span<char> out) {
+  const nmea::OutputConfig& o = config_.output;
+  std::string v;
+  if (name == "output.rate_hz")
+    v = fmt(config_.rate_hz, 2);
+  else if (name == "output.talker")
+    v = o.talker;
+  else if (name == "output.profile")
+    v = config_.output_profile;
+  else if (name == "output.rmc")
+    v = o.rmc ? "1" : "0";
+  else if (name == "output.vtg")
+    v = o.vtg ? "1" : "0";
+  else if (name == "output.hdt")
+    v = o.hdt ? "1" : "0";
+  else if (name == "output.gga")
+    v = o.gga ? "1" : "0";
+  else if (name == "output.gst")
+    v = o.gst ? "1" : "0";
+  else if (name == "output.zda")
+    v = o.zda ? "1" : "0";
+  else if (name == "output.paogi")
+    v = o.paogi ? "1" : "0";
+  else if (name == "output.plps")
+    v = o.plps ? "1" : "0";
+  else if (name == "output.quality.validated_max_sigma_m")
+    v = fmt(o.quality.validated_max_sigma_m, 4);
+  else if (name == "filter.max_coast_s")
+    v = fmt(pipeline_->config().filter.max_coast_s, 3);
+  else if (name == "serial.baud")
+    v = std::to_string(config_.baud);
+  else if (name == "sensor.size")
+    v = sensor_text_;
+  else
+    return std::nullopt;
+  return put(out, 0, v);
+}
+
+protocol::Reason Daemon::set_parameter(std::string_view name, std::string_view value) {
+  nmea::OutputConfig o = config_.output;
+  double rate = config_.rate_hz;
+  auto flag = [&](bool* f) {
+    if (value != "0" && value != "1") return false;
+    *f = value == "1";
+    return true;
+  };
+  bool ok = false;
+  if (name == "output.rate_hz") {
+    const auto v = parse_number(value);
+    ok = v.has_value();
+    if (ok) rate = *v;
+  } else if (name == "output.talker") {
+    ok = value.size() == 2 && std::isupper(static_cast<unsigned char>(value[0])) &&
+         std::isupper(static_cast<unsigned char>(value[1]));
+    if (ok) o.talker = std::string(value);
+  } else if (name == "output.rmc")
+    ok = flag(&o.rmc);
+  else if (name == "output.vtg")
+    ok = flag(&o.vtg);
+  else if (name == "output.hdt")
+    ok = flag(&o.hdt);
+  else if (name == "output.gga")
+    ok = flag(&o.gga);
+  else if (name == "output.gst")
+    ok = flag(&o.gst);
+  else if (name == "output.zda")
+    ok = flag(&o.zda);
+  else if (name == "output.paogi")
+    ok = flag(&o.paogi);
+  else if (name == "output.plps")
+    ok = flag(&o.plps);
+  else if (name == "output.quality.validated_max_sigma_m") {
+    const auto v = parse_number(value);
+    ok = v && *v >= 0 && *v <= 100;
+    if (ok) o.quality.validated_max_sigma_m = *v;
+  } else if (name == "filter.max_coast_s") {
+    const auto v = parse_number(value);
+    if (!v || *v < 0 || *v > 10) return protocol::Reason::kBadValue;
+    try {
+      pipeline_->set_filter_max_coast(*v);
+    } catch (const std::exception&) {
+      return protocol::Reason::kBadValue;
+    }
+    return protocol::Reason::kOk;
+  } else if (name == "output.profile" || name == "serial.baud" || name == "sensor.size") {
+    return protocol::Reason::kBadValue;  // read-only here: upload a config and restart
+  } else {
+    return protocol::Reason::kUnknownParam;
+  }
+  if (!ok || !apply_output(o, rate)) return protocol::Reason::kBadValue;
+  // The new output must still fit the line.
+  return protocol::Reason::kOk;
+}
+
+void Daemon::latency_percentiles(double* p50, double* p99, double* max) const {
+  const std::size_t n = latency_count_;
+  *p50 = *p99 = *max = 0;
+  if (n == 0) return;
+  std::copy(latency_ns_.begin(), latency_ns_.begin() + static_cast<std::ptrdiff_t>(n),
+            latency_scratch_.begin());
+  auto* b = latency_scratch_.data();
+  std::sort(b, b + n);
+  *p50 = 1e-6 * static_cast<double>(b[(n - 1) / 2]);
+  *p99 = 1e-6 * static_cast<double>(
+                    b[static_cast<std::size_t>(std::floor(0.99 * static_cast<double>(n - 1)))]);
+  *max = 1e-6 * static_cast<double>(b[n - 1]);
+}
+
+std::size_t Daemon::status(std::span<char> out) {
+  const EpochResult& e = last_epoch_;
+  double p50 = 0, p99 = 0, mx = 0;
+  latency_percentiles(&p50, &p99, &mx);
+  std::string s = "state=" + std::string(nmea::to_string(e.integrity)) +
+                  ",beacons=" + std::to_string(e.beacons_used) +
+                  ",excluded=" + std::to_string(e.beacons_excluded) +
+                  ",seen=" + std::to_string(e.beacons_seen);
+  if (e.state) {
+    const double sh = std::sqrt(e.state->covariance(0, 0) + e.state->covariance(1, 1));
+    s += ",sigma_h_m=" + fmt(sh, 3);
+  }
+  s += ",latency_p50_ms=" + (realtime_ ? fmt(p50, 2) : std::string("na"));
+  s += ",latency_p99_ms=" + (realtime_ ? fmt(p99, 2) : std::string("na"));
+  s += ",epochs=" + std::to_string(summary_.epochs) +
+       ",frames=" + std::to_string(pipeline_->stats().frames) +
+       ",dropped=" + std::to_string(pipeline_->stats().dropped_frames) +
+       ",uptime_s=" + fmt(1e-9 * static_cast<double>(mono_ns() - start_ns_), 0) +
+       ",sensor=" + sensor_text_ + ",source=" + source_text_ + ",firmware=" + firmware_state_;
+  return put(out, 0, s);
+}
+
+protocol::Reason Daemon::check_upload(protocol::FileKind kind, const std::string& staged,
+                                      std::string* detail) {
+  if (config_.maintenance.store_dir.empty()) {
+    *detail = "no maintenance.store_dir configured";
+    return protocol::Reason::kBadValue;
+  }
+  try {
+    switch (kind) {
+      case protocol::FileKind::kMap:
+        (void)map::load_beacon_map(staged);
+        break;
+      case protocol::FileKind::kCalibration: {
+        const camera::Rig rig = camera::build_rig(camera::load_rig_config(staged));
+        const camera::CameraModel& m = *rig.camera(0).model;
+        const source::SensorInfo& info = source_->sensor();
+        if (m.width() != info.full_width || m.height() != info.full_height) {
+          *detail = "calibration is for " + std::to_string(m.width()) + "x" +
+                    std::to_string(m.height()) + " but the sensor is " + sensor_text_;
+          return protocol::Reason::kBadValue;
+        }
+        break;
+      }
+      case protocol::FileKind::kConfig:
+        (void)parse_config(
+            [&] {
+              std::FILE* f = std::fopen(staged.c_str(), "rb");
+              std::string t;
+              if (!f) return t;
+              char buf[4096];
+              std::size_t n;
+              while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) t.append(buf, n);
+              std::fclose(f);
+              return t;
+            }(),
+            "uploaded config", fs::absolute(fs::path(config_.source_file)).parent_path().string());
+        break;
+      case protocol::FileKind::kFirmware:
+        break;  // started with --self-test after the commit, rolled back if that fails
+    }
+  } catch (const std::exception& ex) {
+    std::string w = ex.what();
+    const auto colon = w.find("': ");
+    *detail = colon != std::string::npos ? w.substr(colon + 3) : w;
+    std::fprintf(stderr, "lpsd: upload of %s refused: %s\n",
+                 std::string(protocol::to_string(kind)).c_str(), ex.what());
+    return protocol::Reason::kBadValue;
+  }
+  return protocol::Reason::kOk;
+}
+
+void Daemon::committed(protocol::FileKind kind) {
+  try {
+    switch (kind) {
+      case protocol::FileKind::kMap: {
+        auto m = std::make_unique<map::BeaconMap>(
+            map::load_beacon_map(store_->current_path(protocol::FileKind::kMap)));
+        pipeline_->set_map(*m);
+        writer_ = std::make_unique<nmea::EpochWriter>(config_.output, geo::LocalFrame(m->origin()));
+        map_ = std::move(m);
+        break;
+      }
+      case protocol::FileKind::kCalibration: {
+        auto rig = std::make_unique<camera::Rig>(camera::build_rig(
+            camera::load_rig_config(store_->current_path(protocol::FileKind::kCalibration))));
+        pipeline_ = std::make_unique<Pipeline>(*map_, *rig, source_->sensor(), DetectionParams{},
+                                               pipeline_->config());
+        rig_ = std::move(rig);
+        break;
+      }
+      case protocol::FileKind::kConfig:
+        break;  // applies at the next start
+      case protocol::FileKind::kFirmware: {
+        // Start the new binary in self-test mode; a binary that does not start is rolled back.
+        const std::string bin = store_->current_path(protocol::FileKind::kFirmware);
+        const pid_t pid = fork();
+        if (pid == 0) {
+          const std::string cfg = fs::absolute(options_.config_path).string();
+          execl(bin.c_str(), bin.c_str(), "--self-test", "--config", cfg.c_str(),
+                static_cast<char*>(nullptr));
+          _exit(127);
+        }
+        bool ok = false;
+        if (pid > 0) {
+          const std::int64_t deadline =
+              mono_ns() + static_cast<std::int64_t>(config_.maintenance.firmware_self_test_s * 1e9);
+          int st = 0;
+          while (true) {
+            const pid_t r = waitpid(pid, &st, WNOHANG);
+            if (r == pid) {
+              ok = WIFEXITED(st) && WEXITSTATUS(st) == 0;
+              break;
+            }
+            if (mono_ns() > deadline) {
+              kill(pid, SIGKILL);
+              waitpid(pid, &st, 0);
+              break;
+            }
+            sleep_until(mono_ns() + 5'000'000);
+          }
+        }
+        if (ok) {
+          firmware_state_ = "staged";
+        } else {
+          store_->rollback(protocol::FileKind::kFirmware);
+          firmware_state_ = "rolled_back";
+          std::fprintf(stderr, "lpsd: the uploaded firmware failed its self-test: rolled back\n");
+        }
+        break;
+      }
+    }
+  } catch (const std::exception& ex) {
+    std::fprintf(stderr, "lpsd: applying the new %s failed: %s\n",
+                 std::string(protocol::to_string(kind)).c_str(), ex.what());
+  }
+}
+
+void Daemon::emit_epoch(const EpochResult& e, std::int64_t now_ns) {
+  (void)now_ns;
+  last_epoch_ = e;
+  ++summary_.epochs;
+  nmea::EpochInput in;
+  in.utc_ns = e.utc_ns != 0 ? e.utc_ns : e.t_ref_ns + utc_offset_ns_;
+  in.integrity = e.integrity;
+  if (e.state && e.integrity != nmea::Integrity::kNoFix) {
+    const filter::FilterState& s = *e.state;
+    in.position_world_m = s.pose.position_m;
+    in.R_world_body = s.pose.R_world_body;
+    in.velocity_world_mps = s.velocity_world_mps;
+    in.position_covariance_world_m2 = s.covariance.block<3, 3>(0, 0);
+    in.rpy_sigma_rad = s.covariance.block<3, 3>(6, 6).diagonal().cwiseSqrt();
+    in.age_s = s.age_s;
+    in.yaw_rate_dps = -s.angular_rate_body_rps.z() * 180.0 / M_PI;
+    in.beacons_used = e.beacons_used;
+    in.beacons_excluded = e.beacons_excluded;
+    in.protection_level_m = e.protection_level_m;
+  }
+  switch (e.integrity) {
+    case nmea::Integrity::kValidated:
+      ++summary_.validated;
+      break;
+    case nmea::Integrity::kDegraded:
+      ++summary_.degraded;
+      break;
+    case nmea::Integrity::kCoasting:
+      ++summary_.coasting;
+      break;
+    case nmea::Integrity::kNoFix:
+      ++summary_.no_fix;
+      break;
+  }
+  if (writer_->build(in) != nmea::EpochStatus::kOk) {
+    ++summary_.dropped_epochs;
+    return;
+  }
+  write_epoch(e.frame_timestamp_ns);
+  if (truth_ && e.frame_timestamp_ns > 0) {
+    const double t_s = 1e-9 * static_cast<double>(e.t_ref_ns - scenario_->start_time_ns);
+    const resect::Pose p = trajectory_->body_pose(t_s);
+    const resect::RollPitchYaw rpy = resect::roll_pitch_yaw(p.R_world_body);
+    std::fprintf(truth_, "%lld,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f\n", static_cast<long long>(in.utc_ns),
+                 p.position_m.x(), p.position_m.y(), p.position_m.z(), rpy.roll_rad * 180 / M_PI,
+                 rpy.pitch_rad * 180 / M_PI, rpy.yaw_rad * 180 / M_PI);
+  }
+}
+
+void Daemon::emit_no_fix(std::int64_t now_ns) {
+  EpochResult e;
+  if (!offset_known_) utc_offset_ns_ = source_offset_ns_ + realtime_offset_ns();
+  e.t_ref_ns = now_ns - source_offset_ns_;
+  e.frame_timestamp_ns = 0;
+  e.integrity = nmea::Integrity::kNoFix;
+  emit_epoch(e, now_ns);
+}
+
+void Daemon::write_epoch(std::int64_t frame_timestamp_ns) {
+  const std::int64_t budget =
+      std::min<std::int64_t>(pipeline_->config().epoch_period_ns / 2, 50'000'000);
+  const serial::WriteStatus ws = link_->write_all(writer_->view(), budget);
+  const std::int64_t t = mono_ns();
+  last_write_ns_ = t;
+  if (ws != serial::WriteStatus::kOk) {
+    ++summary_.dropped_epochs;
+    return;
+  }
+  ++summary_.written;
+  if (realtime_ && frame_timestamp_ns > 0) {
+    latency_ns_[latency_head_] = t - (frame_timestamp_ns + source_offset_ns_);
+    latency_head_ = (latency_head_ + 1) % kLatencies;
+    latency_count_ = std::min(latency_count_ + 1, kLatencies);
+  }
+}
+
+void Daemon::service_link(std::int64_t now_ns) {
+  std::array<std::uint8_t, 512> buf{};
+  for (int rounds = 0; rounds < 8; ++rounds) {
+    const long n = link_->read_some(buf);
+    if (n <= 0) return;
+    for (long i = 0; i < n; ++i) {
+      const std::string_view reply = server_->feed(buf[static_cast<std::size_t>(i)], now_ns);
+      if (!reply.empty()) link_->write_all(reply, 100'000'000);
+    }
+  }
+}
+
+RunSummary Daemon::run(const std::atomic<bool>& stop) {
+  source_->start();
+  if (config_.source.window && !source_->request_window(*config_.source.window))
+    std::fprintf(stderr, "lpsd: warning: the source refused readout window %d,%d %dx%d\n",
+                 config_.source.window->x, config_.source.window->y, config_.source.window->width,
+                 config_.source.window->height);
+  start_ns_ = mono_ns();
+  last_write_ns_ = start_ns_;
+  const std::int64_t end_ns = options_.duration_s >= 0
+                                  ? start_ns_ + static_cast<std::int64_t>(options_.duration_s * 1e9)
+                                  : INT64_MAX;
+  source::FrameView view;
+  std::uint64_t errors = 0;
+  while (!stop.load(std::memory_order_relaxed)) {
+    std::int64_t now = mono_ns();
+    if (now >= end_ns) break;
+    service_link(now);
+    const source::NextStatus st = source_->next(std::chrono::milliseconds(20), &view);
+    now = mono_ns();
+    if (st == source::NextStatus::kEnd) break;
+    if (st == source::NextStatus::kError) {
+      if (errors++ % 100 == 0)
+        std::fprintf(stderr, "lpsd: source error: %.*s\n",
+                     static_cast<int>(source_->last_error().size()), source_->last_error().data());
+    }
+    if (st != source::NextStatus::kFrame) {
+      if (now - last_write_ns_ > 2 * pipeline_->config().epoch_period_ns) emit_no_fix(now);
+      continue;
+    }
+    if (!offset_known_) {
+      // A replay's recorded times start "now"; live and synthetic frames are on this clock.
+      if (config_.source.kind == SourceKind::kReplay)
+        source_offset_ns_ = now + 50'000'000 - view.timestamp_ns;
+      offset_known_ = true;
+      utc_offset_ns_ = source_offset_ns_ + realtime_offset_ns();
+      pipeline_->set_utc_offset(utc_offset_ns_);
+    }
+    if (realtime_ && config_.source.kind != SourceKind::kLibcamera) {
+      // Released when its readout would end (absolute deadline).
+      const std::int64_t release = view.timestamp_ns + source_offset_ns_ + view.exposure_ns +
+                                   static_cast<std::int64_t>(view.height * readout_line_ns_);
+      if (release > now) sleep_until(std::min(release, end_ns));
+    }
+    ++summary_.frames;
+    const bool closed = pipeline_->process(view);
+    if (windows_) {
+      const source::Window w = windows_->update(pipeline_->tracker().tracks());
+      if (!(w == source_->window())) source_->request_window(w);
+    }
+    if (closed) {
+      emit_epoch(pipeline_->epoch(), mono_ns());
+      utc_offset_ns_ = source_offset_ns_ + realtime_offset_ns();
+      pipeline_->set_utc_offset(utc_offset_ns_);
+    }
+  }
+  source_->stop();
+  RunSummary s = summary_;
+  s.frames = pipeline_->stats().frames;
+  latency_percentiles(&s.latency_p50_ms, &s.latency_p99_ms, &s.latency_max_ms);
+  s.latency_measured = realtime_ && latency_count_ > 0;
+  return s;
+}
+
+std::string Daemon::summary_json(const RunSummary& s) const {
+  nlohmann::json j;
+  j["frames"] = s.frames;
+  j["dropped_frames"] = pipeline_->stats().dropped_frames;
+  j["epochs"] = s.epochs;
+  j["written"] = s.written;
+  j["dropped_epochs"] = s.dropped_epochs;
+  j["validated"] = s.validated;
+  j["degraded"] = s.degraded;
+  j["coasting"] = s.coasting;
+  j["no_fix"] = s.no_fix;
+  j["gated"] = pipeline_->stats().gated;
+  j["unknown_ids"] = pipeline_->stats().unknown_ids;
+  if (s.latency_measured) {
+    j["latency_p50_ms"] = s.latency_p50_ms;
+    j["latency_p99_ms"] = s.latency_p99_ms;
+    j["latency_max_ms"] = s.latency_max_ms;
+  }
+  return j.dump();
+}
+
+}  // namespace lps::lpsd

@@ -1,0 +1,291 @@
+// lpsd's pipeline: see pipeline.hpp for the method.
+#include "lpsd/pipeline.hpp"
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace lps::lpsd {
+namespace {
+
+detect::DifferencerConfig differencer_config(const DetectionParams& d) {
+  detect::DifferencerConfig c;
+  c.noise = d.noise;
+  c.reject_one_frame_events = d.reject_one_frame_events;
+  return c;
+}
+
+decode::TrackerConfig tracker_config(const DetectionParams& d) {
+  decode::TrackerConfig c;
+  c.timing.chip_period_ns = d.chip_period_ns;
+  c.timing.frames_per_chip = d.frames_per_chip;
+  c.noise = d.noise;
+  c.fit.psf_sigma_px = d.psf_sigma_px;
+  return c;
+}
+
+resect::Mat3 exp_so3(const resect::Vec3& w) {
+  const double a = w.norm();
+  if (a < 1e-12) return resect::Mat3::Identity();
+  return Eigen::AngleAxisd(a, w / a).toRotationMatrix();
+}
+
+}  // namespace
+
+Pipeline::Pipeline(const map::BeaconMap& map, const camera::Rig& rig,
+                   const source::SensorInfo& sensor, const DetectionParams& detection,
+                   PipelineConfig config)
+    : map_(&map),
+      rig_(rig),
+      config_(std::move(config)),
+      book_(detection.code),
+      chips_(book_, 1),
+      detector_(sensor.full_width, sensor.full_height, sensor.bit_depth,
+                differencer_config(detection)),
+      tracker_(chips_, tracker_config(detection)),
+      filter_(config_.filter) {
+  if (config_.camera_index >= rig_.size())
+    throw std::invalid_argument("pipeline: camera index " + std::to_string(config_.camera_index) +
+                                " is not in the rig (" + std::to_string(rig_.size()) + " cameras)");
+  const camera::CameraModel& model = *rig_.camera(config_.camera_index).model;
+  if (model.width() != sensor.full_width || model.height() != sensor.full_height)
+    throw std::invalid_argument(
+        "calibration of camera '" + rig_.camera(config_.camera_index).name + "' is for " +
+        std::to_string(model.width()) + "x" + std::to_string(model.height()) +
+        " pixels but the sensor (" + sensor.model + ") is " + std::to_string(sensor.full_width) +
+        "x" + std::to_string(sensor.full_height) + " (calibrate this camera at full resolution)");
+  if (config_.epoch_period_ns <= 0) throw std::invalid_argument("pipeline: epoch period <= 0");
+  records_.resize(kMaxRecords);
+  fused_.reserve(resect::kMaxBeacons);
+  per_beacon_first_.assign(map_->beacons().size(), -1);
+}
+
+void Pipeline::set_map(const map::BeaconMap& map) {
+  map_ = &map;
+  record_count_ = 0;  // bearings of the old map's beacons are not this map's
+  per_beacon_first_.assign(map_->beacons().size(), -1);
+  filter_.reset();
+}
+
+void Pipeline::set_filter_max_coast(double s) {
+  filter::FilterConfig c = config_.filter;
+  c.max_coast_s = s;
+  c.validate();
+  config_.filter = c;
+  filter_ = filter::PoseFilter(c);
+}
+
+bool Pipeline::process(const source::FrameView& frame) noexcept {
+  ++stats_.frames;
+  if (have_sequence_ && frame.sequence > last_sequence_ + 1)
+    stats_.dropped_frames += frame.sequence - last_sequence_ - 1;
+  last_sequence_ = frame.sequence;
+  have_sequence_ = true;
+  if (epoch_end_ns_ < 0) epoch_end_ns_ = next_boundary(frame.timestamp_ns);
+
+  const auto regions = detector_.process(frame);
+  const auto observations = tracker_.update(frame, regions);
+  for (const decode::Observation& o : observations) {
+    ++stats_.observations;
+    const int b = map_->index_of(o.id);
+    if (b < 0) {
+      ++stats_.unknown_ids;
+      continue;
+    }
+    const double sigma = std::max(o.sigma_px, config_.pixel_sigma_floor_px);
+    const auto rb = rig_.bearing(config_.camera_index, {o.x, o.y}, sigma);
+    if (!rb) {
+      ++stats_.unprojectable;
+      continue;
+    }
+    if (record_count_ >= records_.size()) {
+      ++stats_.overflow;
+      continue;
+    }
+    Record& r = records_[record_count_++];
+    r.beacon = b;
+    r.t_ns = o.t_ns;
+    r.bearing = rb->bearing_body;
+    r.origin = rb->origin_body_m;
+    r.sqrt_info = rb->sqrt_info;
+  }
+  if (frame.timestamp_ns < epoch_end_ns_) return false;
+  close_epoch(frame);
+  // The next grid instant after this frame (a stalled source skips the empty epochs).
+  epoch_end_ns_ = next_boundary(frame.timestamp_ns);
+  return true;
+}
+
+std::int64_t Pipeline::next_boundary(std::int64_t sensor_ns) noexcept {
+  const std::int64_t p = config_.epoch_period_ns;
+  const std::int64_t utc = sensor_ns + utc_offset_ns_;
+  const std::int64_t k = (utc >= 0 ? utc / p : (utc - p + 1) / p) + 1;
+  epoch_end_utc_ns_ = k * p;
+  return k * p - utc_offset_ns_;
+}
+
+void Pipeline::close_epoch(const source::FrameView& frame) noexcept {
+  EpochResult& e = epoch_;
+  e = EpochResult{};
+  e.frame_timestamp_ns = frame.timestamp_ns;
+  e.t_ref_ns = epoch_end_ns_;
+  e.utc_ns = epoch_end_utc_ns_;
+  e.observations = static_cast<int>(record_count_);
+  ++stats_.epochs;
+
+  const std::optional<filter::FilterState> predicted =
+      filter_.initialized() ? filter_.predict(e.t_ref_ns) : std::nullopt;
+
+  // Fuse each beacon's bearings at t_ref.
+  fused_.clear();
+  std::fill(per_beacon_first_.begin(), per_beacon_first_.end(), -1);
+  struct Acc {
+    resect::Vec3 sum_u = resect::Vec3::Zero();
+    resect::Vec3 origin = resect::Vec3::Zero();
+    resect::Mat2 info = resect::Mat2::Zero();
+    resect::Vec2 info_delta = resect::Vec2::Zero();
+    int n = 0;
+  };
+  std::array<Acc, resect::kMaxBeacons> acc{};
+  std::array<int, resect::kMaxBeacons> acc_beacon{};
+  int n_acc = 0;
+  // Pass 1: compensate each record (in place) and find its accumulator.
+  for (std::size_t i = 0; i < record_count_; ++i) {
+    Record& r = records_[i];
+    if (config_.motion_compensation && predicted) {
+      const double dt = 1e-9 * static_cast<double>(r.t_ns - e.t_ref_ns);
+      const resect::Mat3 E = exp_so3(predicted->angular_rate_body_rps * dt);
+      const resect::Vec3& b = map_->beacons()[static_cast<std::size_t>(r.beacon)].position_m;
+      const resect::Vec3 cam_world =
+          predicted->pose.position_m + predicted->pose.R_world_body * r.origin;
+      const double range = (b - cam_world).norm();
+      const resect::Vec3 q =
+          E * (r.origin + range * r.bearing) +
+          predicted->pose.R_world_body.transpose() * (predicted->velocity_world_mps * dt);
+      const resect::Vec3 u = (q - r.origin).normalized();
+      // The error's tangent coordinates move with the bearing: e' = B(u') E B(u)^T e.
+      const resect::Mat2 M =
+          resect::tangent_basis(u) * E * resect::tangent_basis(r.bearing).transpose();
+      r.sqrt_info = r.sqrt_info * M.transpose();
+      r.bearing = u;
+    }
+    int& slot = per_beacon_first_[static_cast<std::size_t>(r.beacon)];
+    if (slot < 0) {
+      if (n_acc >= resect::kMaxBeacons) continue;
+      slot = n_acc;
+      acc_beacon[static_cast<std::size_t>(n_acc)] = r.beacon;
+      ++n_acc;
+    }
+    Acc& a = acc[static_cast<std::size_t>(slot)];
+    a.sum_u += r.bearing;
+    a.origin += r.origin;
+    ++a.n;
+  }
+  // Pass 2: information-weighted mean in the tangent plane of each beacon's plain mean.
+  for (std::size_t i = 0; i < record_count_; ++i) {
+    const Record& r = records_[i];
+    const int slot = per_beacon_first_[static_cast<std::size_t>(r.beacon)];
+    if (slot < 0) continue;
+    Acc& a = acc[static_cast<std::size_t>(slot)];
+    const resect::Vec3 mean = a.sum_u.normalized();
+    const resect::Mat23 B = resect::tangent_basis(mean);
+    const resect::Mat2 M = B * resect::tangent_basis(r.bearing).transpose();  // e_mean = M e
+    const resect::Mat2 S = r.sqrt_info * M.transpose();  // sqrt info in the mean's basis
+    const resect::Mat2 I = S.transpose() * S;
+    a.info += I;
+    a.info_delta += I * (B * (r.bearing - mean));
+  }
+  for (int k = 0; k < n_acc; ++k) {
+    const Acc& a = acc[static_cast<std::size_t>(k)];
+    const map::MapBeacon& mb =
+        map_->beacons()[static_cast<std::size_t>(acc_beacon[static_cast<std::size_t>(k)])];
+    const resect::Vec3 mean = a.sum_u.normalized();
+    const resect::Mat23 B = resect::tangent_basis(mean);
+    resect::Mat2 info = a.info;
+    const Eigen::LDLT<resect::Mat2> ldlt(info);
+    if (ldlt.info() != Eigen::Success || !(info.determinant() > 0)) continue;
+    const resect::Vec2 delta = ldlt.solve(a.info_delta);
+    resect::Observation o;
+    o.id = mb.id;
+    o.beacon_world_m = mb.position_m;
+    o.bearing_body = (mean + B.transpose() * delta).normalized();
+    o.origin_body_m = a.origin / a.n;
+    // Floor the fused sigma: cap the information's eigenvalues at 1 / floor^2.
+    const double cap = 1.0 / (config_.min_bearing_sigma_rad * config_.min_bearing_sigma_rad);
+    Eigen::SelfAdjointEigenSolver<resect::Mat2> es(info);
+    resect::Vec2 ev = es.eigenvalues().cwiseMin(cap).cwiseMax(1e-6);
+    const resect::Mat2 info_c = es.eigenvectors() * ev.asDiagonal() * es.eigenvectors().transpose();
+    // Re-express in the fused bearing's own basis (nearly the mean's).
+    const resect::Mat2 Mf = resect::tangent_basis(o.bearing_body) * B.transpose();
+    const resect::Mat2 info_f = Mf * info_c * Mf.transpose();
+    const Eigen::LLT<resect::Mat2> llt(info_f);
+    o.sqrt_info = llt.matrixL().transpose();
+    fused_.push_back(o);
+  }
+  e.beacons_seen = static_cast<int>(fused_.size());
+  record_count_ = 0;
+
+  bool validated_fix = false, degraded_fix = false;
+  if (fused_.size() >= 3) {
+    resect::EstimatorOptions opts = config_.estimator;
+    if (predicted) opts.prior_position_m = predicted->pose.position_m;
+    const resect::Estimate est = resect::estimate_pose(fused_, opts);
+    e.resection = est.status;
+    if (est.status == resect::Status::kOk) {
+      ++stats_.fixes;
+      e.beacons_used = static_cast<int>(est.used.size());
+      e.beacons_excluded = static_cast<int>(est.excluded.size());
+      e.protection_level_m = est.protection_level_m;
+      e.chi2 = est.chi2;
+      e.dof = est.dof;
+      e.rpy_sigma_rad = est.rpy_sigma_rad;
+      filter::PoseMeasurement m;
+      m.t_ns = e.t_ref_ns;
+      m.pose = est.pose;
+      m.covariance = est.covariance;
+      e.updated = true;
+      e.update = filter_.update(m);
+      const bool accepted = e.update == filter::UpdateResult::kAccepted ||
+                            e.update == filter::UpdateResult::kInitialized ||
+                            e.update == filter::UpdateResult::kReinitialized;
+      if (e.update == filter::UpdateResult::kGated) ++stats_.gated;
+      if (accepted) {
+        const bool redundant = est.dof > 0 && est.excluded.empty() && !est.ambiguous;
+        validated_fix = redundant;
+        degraded_fix = !redundant;
+      }
+    }
+  } else {
+    e.resection = resect::Status::kTooFewBeacons;
+  }
+  e.state = filter_.initialized() ? filter_.predict(e.t_ref_ns) : std::nullopt;
+  if (!e.state) {
+    e.integrity = nmea::Integrity::kNoFix;
+  } else if (validated_fix) {
+    e.integrity = nmea::Integrity::kValidated;
+  } else if (degraded_fix) {
+    e.integrity = nmea::Integrity::kDegraded;
+  } else {
+    e.integrity = nmea::Integrity::kCoasting;
+  }
+  switch (e.integrity) {
+    case nmea::Integrity::kValidated:
+      ++stats_.validated;
+      break;
+    case nmea::Integrity::kDegraded:
+      ++stats_.degraded;
+      break;
+    case nmea::Integrity::kCoasting:
+      ++stats_.coasting;
+      break;
+    case nmea::Integrity::kNoFix:
+      ++stats_.no_fix;
+      break;
+  }
+}
+
+}  // namespace lps::lpsd

@@ -1,0 +1,151 @@
+// lpsd's measurement pipeline: frame -> detector -> tracker -> bearings -> resection -> filter.
+//
+// Method: every frame goes through detect::FrameDifferencer and decode::BeaconTracker; each
+// identified observation whose ID is in the beacon map becomes a body-frame bearing through the
+// rig (camera::Rig::bearing: unprojection, extrinsics, square-root information from the
+// centroid's sigma) stamped with its own row's mid-exposure time, and is kept for the epoch.
+// Beacons blink, so one frame rarely shows enough of them: an epoch (1 / output rate of sensor
+// time, closed by the first frame at or past its end) collects every frame's bearings. At the
+// close, each bearing is moved to the epoch's reference time t_ref (the epoch's end: a whole
+// UTC multiple of the period, which the closing frame's exposure has just passed) with the filter's
+// predicted velocity and body rate — the rolling-shutter and motion compensation: the beacon's
+// point in the body frame at t_ref is E (o + r u) + R^T v dt, E = exp([omega] dt), r the predicted
+// range — then the bearings of one beacon are fused in its tangent plane (information-weighted;
+// information adds) into one observation, floored at min_bearing_sigma_rad so that compensation
+// errors never make a fix look better than it is. resect::estimate_pose solves the epoch
+// (chi-square detection, exclusion with >= 5 beacons, the filter's prediction as the prior that
+// decides a 3-beacon ambiguity); a solved fix updates filter::PoseFilter, whose state at t_ref is
+// the epoch's output. Integrity of the output: validated (a fix with redundancy that passed the
+// test and the filter's gate), degraded (no redundancy, or after an exclusion), coasting (no
+// accepted fix this epoch; the filter's prediction within its max_coast_s), no fix (otherwise:
+// nothing is output but the state). Allocation: all storage is sized at construction; process()
+// never allocates.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "camera/rig.hpp"
+#include "codebook/chip_decoder.hpp"
+#include "codebook/cyclic_code.hpp"
+#include "decode/beacon_tracker.hpp"
+#include "decode/window_controller.hpp"
+#include "detect/frame_differencer.hpp"
+#include "filter/pose_filter.hpp"
+#include "map/beacon_map.hpp"
+#include "nmea/epoch_writer.hpp"
+#include "resect/estimator.hpp"
+#include "source/frame.hpp"
+#include "source/frame_source.hpp"
+
+namespace lps::lpsd {
+
+struct DetectionParams {
+  detect::NoiseModel noise;
+  double psf_sigma_px = 0.48;
+  codebook::CodeParams code;
+  double chip_period_ns = 2e9 / 300.0;
+  int frames_per_chip = 2;
+  bool reject_one_frame_events = false;
+};
+
+struct PipelineConfig {
+  std::int64_t epoch_period_ns = 100'000'000;  // 1 / output rate
+  resect::EstimatorOptions estimator;
+  filter::FilterConfig filter;
+  double min_bearing_sigma_rad = 2e-5;  // floor of a fused bearing's sigma (0.0011 deg)
+  double pixel_sigma_floor_px = 0.02;   // floor of one centroid's sigma
+  bool motion_compensation = true;
+  std::size_t camera_index = 0;  // the rig camera the source is
+};
+
+// What one epoch gave (the last closed epoch).
+struct EpochResult {
+  std::int64_t t_ref_ns = 0;  // sensor time the output describes: a UTC multiple of the period
+  std::int64_t utc_ns = 0;    // t_ref in UTC: exactly a multiple of the epoch period
+  std::int64_t frame_timestamp_ns = 0;  // the closing frame's timestamp (latency reference)
+  nmea::Integrity integrity = nmea::Integrity::kNoFix;
+  std::optional<filter::FilterState> state;  // the output state (absent without a fix)
+  resect::Status resection = resect::Status::kTooFewBeacons;
+  filter::UpdateResult update = filter::UpdateResult::kInvalid;
+  bool updated = false;  // a fix was offered to the filter
+  int observations = 0;  // bearings collected
+  int beacons_seen = 0;  // distinct map beacons among them
+  int beacons_used = 0, beacons_excluded = 0;
+  double protection_level_m = 0;
+  double chi2 = 0;
+  int dof = 0;
+  resect::Vec3 rpy_sigma_rad = resect::Vec3::Zero();
+};
+
+struct PipelineStats {
+  std::uint64_t frames = 0;
+  std::uint64_t dropped_frames = 0;  // sequence gaps
+  std::uint64_t observations = 0;
+  std::uint64_t unknown_ids = 0;  // identified IDs not in the map
+  std::uint64_t unprojectable = 0;
+  std::uint64_t overflow = 0;  // bearings beyond the epoch buffer
+  std::uint64_t epochs = 0, fixes = 0, validated = 0, degraded = 0, coasting = 0, no_fix = 0;
+  std::uint64_t gated = 0;
+};
+
+class Pipeline {
+ public:
+  static constexpr std::size_t kMaxRecords = 8192;  // bearings per epoch
+
+  // map and rig must outlive the pipeline. Throws std::invalid_argument for a bad configuration
+  // or a calibration that does not match the sensor (size).
+  Pipeline(const map::BeaconMap& map, const camera::Rig& rig, const source::SensorInfo& sensor,
+           const DetectionParams& detection, PipelineConfig config);
+
+  // One frame. Returns true when it closed an epoch; epoch() then holds the result.
+  bool process(const source::FrameView& frame) noexcept;
+  const EpochResult& epoch() const { return epoch_; }
+  const PipelineStats& stats() const { return stats_; }
+  const decode::BeaconTracker& tracker() const { return tracker_; }
+  const PipelineConfig& config() const { return config_; }
+
+  // Runtime changes (between frames): a new map (the caller keeps it alive), epoch period.
+  void set_map(const map::BeaconMap& map);
+  void set_epoch_period(std::int64_t ns) { config_.epoch_period_ns = ns; }
+  void set_filter_max_coast(double s);
+  // UTC - sensor time (ns): epochs are closed on the UTC grid of the epoch period, so each
+  // epoch's reference time is a whole UTC multiple of the period (what NMEA's hhmmss.ss shows).
+  void set_utc_offset(std::int64_t utc_minus_sensor_ns) { utc_offset_ns_ = utc_minus_sensor_ns; }
+
+ private:
+  struct Record {
+    int beacon = 0;  // index into map_->beacons()
+    std::int64_t t_ns = 0;
+    resect::Vec3 bearing = resect::Vec3::UnitX();
+    resect::Vec3 origin = resect::Vec3::Zero();
+    resect::Mat2 sqrt_info = resect::Mat2::Identity();
+  };
+  void close_epoch(const source::FrameView& frame) noexcept;
+
+  const map::BeaconMap* map_;
+  const camera::Rig& rig_;
+  PipelineConfig config_;
+  codebook::Codebook book_;
+  codebook::ChipDecoder chips_;
+  detect::FrameDifferencer detector_;
+  decode::BeaconTracker tracker_;
+  filter::PoseFilter filter_;
+  std::vector<Record> records_;
+  std::size_t record_count_ = 0;
+  std::vector<resect::Observation> fused_;
+  std::vector<int> per_beacon_first_;  // scratch: first record index per beacon
+  std::int64_t next_boundary(std::int64_t sensor_ns) noexcept;
+  std::int64_t epoch_end_ns_ = -1;
+  std::int64_t epoch_end_utc_ns_ = 0;
+  std::int64_t utc_offset_ns_ = 0;
+  std::uint64_t last_sequence_ = 0;
+  bool have_sequence_ = false;
+  EpochResult epoch_;
+  PipelineStats stats_;
+};
+
+}  // namespace lps::lpsd
