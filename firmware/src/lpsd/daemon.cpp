@@ -523,7 +523,11 @@ void Daemon::committed(protocol::FileKind kind) {
         if (ok) {
           firmware_state_ = "staged";
         } else {
-          store_->rollback(protocol::FileKind::kFirmware);
+          if (store_->rollback(protocol::FileKind::kFirmware) ==
+              protocol::StoreError::kNoPrevious) {
+            // The first firmware upload: there is nothing to go back to, so remove it.
+            ::unlink(bin.c_str());
+          }
           firmware_state_ = "rolled_back";
           std::fprintf(stderr, "lpsd: the uploaded firmware failed its self-test: rolled back\n");
         }

@@ -3,6 +3,7 @@
 
 #include <fcntl.h>
 #include <poll.h>
+#include <sys/ioctl.h>
 #include <sys/stat.h>
 #include <termios.h>
 #include <time.h>
@@ -178,9 +179,21 @@ long SerialLink::read_some(std::span<std::uint8_t> out) noexcept {
 
 WriteStatus SerialLink::write_all(std::string_view bytes, std::int64_t timeout_ns) noexcept {
   if (out_fd_ < 0) return WriteStatus::kError;
-  // All or nothing: a device or pty takes the epoch only when its output queue has room for it
-  // (the queue drains at the line rate); otherwise it is dropped before a byte is written.
+  if (pty_slave_fd_ >= 0) {
+    // Nobody may be reading the pty: what waits in the slave's input queue is stale. Make room
+    // for the new epoch by discarding it (a client then sees fresh epochs, never old ones).
+    int pending = 0;
+    if (ioctl(pty_slave_fd_, FIONREAD, &pending) == 0 &&
+        pending + static_cast<long>(bytes.size()) > kPtyQueueBytes) {
+      tcflush(pty_slave_fd_, TCIFLUSH);
+      ++stale_flushes_;
+    }
+  }
+  // All or nothing: an epoch is dropped before a byte is written when the line cannot take it
+  // within the timeout; a write that has begun is finished (a torn sentence would be read as a
+  // fix by some controllers) unless the device stops taking bytes for a whole second more.
   const std::int64_t deadline = now_ns() + timeout_ns;
+  const std::int64_t hard_deadline = deadline + 1'000'000'000;
   std::size_t done = 0;
   while (done < bytes.size()) {
     const ssize_t n = ::write(out_fd_, bytes.data() + done, bytes.size() - done);
@@ -192,13 +205,15 @@ WriteStatus SerialLink::write_all(std::string_view bytes, std::int64_t timeout_n
       error_ = std::string("write: ") + std::strerror(errno);
       return WriteStatus::kError;
     }
-    const std::int64_t left = deadline - now_ns();
-    if (left <= 0) {
-      // A partial write cannot be taken back; finishing it late is better than a torn sentence.
-      if (done == 0) return WriteStatus::kDropped;
+    const std::int64_t t = now_ns();
+    if (t >= deadline && done == 0) return WriteStatus::kDropped;
+    if (t >= hard_deadline) {
+      error_ = "write: the device stopped taking bytes mid-epoch";
+      return WriteStatus::kError;
     }
+    const std::int64_t left = (done == 0 ? deadline : hard_deadline) - t;
     pollfd p{out_fd_, POLLOUT, 0};
-    ::poll(&p, 1, left > 0 ? static_cast<int>(left / 1'000'000) + 1 : 10);
+    ::poll(&p, 1, static_cast<int>(left / 1'000'000) + 1);
   }
   return WriteStatus::kOk;
 }

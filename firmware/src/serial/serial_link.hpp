@@ -60,9 +60,13 @@ class SerialLink {
   int baud() const { return baud_; }
   // Seconds the line needs for n bytes at its baud (10 bits a byte, 8N1); 0 for stdout/files.
   double line_seconds(std::size_t n) const;
+  // Times stale, unread pty output was discarded to make room for a new epoch.
+  std::uint64_t stale_flushes() const { return stale_flushes_; }
 
  private:
+  static constexpr long kPtyQueueBytes = 3072;  // below the tty layer's 4 KiB input buffer
   SerialLink() = default;
+  std::uint64_t stale_flushes_ = 0;
   int in_fd_ = -1, out_fd_ = -1;
   int pty_slave_fd_ = -1;  // held open so the master never reads EIO between clients
   bool owns_out_ = true;
