@@ -24,6 +24,10 @@ resection:
   false_alarm_probability: 1.0e-3
   min_bearing_sigma_deg: 0.0011
 filter:
+  # A tractor: velocity wanders by ~0.2 m/s in a second, attitude rates by a few deg/s.
+  accel_psd_horizontal: 0.05
+  accel_psd_vertical: 0.01
+  angular_accel_psd: 0.01
   max_coast_s: 0.5
 output:
   profile: gpsd

@@ -137,8 +137,21 @@ void Pipeline::close_epoch(const source::FrameView& frame) noexcept {
   e.observations = static_cast<int>(record_count_);
   ++stats_.epochs;
 
-  const std::optional<filter::FilterState> predicted =
+  std::optional<filter::FilterState> predicted =
       filter_.initialized() ? filter_.predict(e.t_ref_ns) : std::nullopt;
+  // Compensation needs a velocity worth using: right after (re-)initialisation the filter has
+  // none, and the epoch's bearings are then taken at their mean time instead of moved to t_ref.
+  const bool compensate =
+      config_.motion_compensation && predicted &&
+      predicted->covariance.block<3, 3>(3, 3).diagonal().maxCoeff() <
+          config_.max_compensation_velocity_sigma_mps * config_.max_compensation_velocity_sigma_mps;
+  std::int64_t mean_t_ns = e.t_ref_ns;
+  if (record_count_ > 0) {
+    double sum = 0;
+    for (std::size_t i = 0; i < record_count_; ++i)
+      sum += static_cast<double>(records_[i].t_ns - e.t_ref_ns);
+    mean_t_ns = e.t_ref_ns + static_cast<std::int64_t>(sum / static_cast<double>(record_count_));
+  }
 
   // Fuse each beacon's bearings at t_ref.
   fused_.clear();
@@ -156,7 +169,7 @@ void Pipeline::close_epoch(const source::FrameView& frame) noexcept {
   // Pass 1: compensate each record (in place) and find its accumulator.
   for (std::size_t i = 0; i < record_count_; ++i) {
     Record& r = records_[i];
-    if (config_.motion_compensation && predicted) {
+    if (compensate) {
       const double dt = 1e-9 * static_cast<double>(r.t_ns - e.t_ref_ns);
       const resect::Mat3 E = exp_so3(predicted->angular_rate_body_rps * dt);
       const resect::Vec3& b = map_->beacons()[static_cast<std::size_t>(r.beacon)].position_m;
@@ -244,7 +257,7 @@ void Pipeline::close_epoch(const source::FrameView& frame) noexcept {
       e.dof = est.dof;
       e.rpy_sigma_rad = est.rpy_sigma_rad;
       filter::PoseMeasurement m;
-      m.t_ns = e.t_ref_ns;
+      m.t_ns = compensate ? e.t_ref_ns : mean_t_ns;
       m.pose = est.pose;
       m.covariance = est.covariance;
       e.updated = true;
@@ -254,9 +267,12 @@ void Pipeline::close_epoch(const source::FrameView& frame) noexcept {
                             e.update == filter::UpdateResult::kReinitialized;
       if (e.update == filter::UpdateResult::kGated) ++stats_.gated;
       if (accepted) {
+        // Validated: redundancy, no exclusion, and a converged filter whose motion moved the
+        // bearings to t_ref (a first fix after (re-)initialisation is only degraded).
         const bool redundant = est.dof > 0 && est.excluded.empty() && !est.ambiguous;
-        validated_fix = redundant;
-        degraded_fix = !redundant;
+        const bool converged = compensate && e.update == filter::UpdateResult::kAccepted;
+        validated_fix = redundant && converged;
+        degraded_fix = !validated_fix;
       }
     }
   } else {

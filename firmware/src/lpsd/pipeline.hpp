@@ -59,6 +59,8 @@ struct PipelineConfig {
   double min_bearing_sigma_rad = 2e-5;  // floor of a fused bearing's sigma (0.0011 deg)
   double pixel_sigma_floor_px = 0.02;   // floor of one centroid's sigma
   bool motion_compensation = true;
+  // Bearings are moved to t_ref only when the filter knows its velocity this well (1-sigma).
+  double max_compensation_velocity_sigma_mps = 0.2;
   std::size_t camera_index = 0;  // the rig camera the source is
 };
 

@@ -1,0 +1,149 @@
+// The pipeline on the default scenario (the synthetic camera, as fast as it renders): validated
+// fixes against the simulator's truth, honest integrity states, no allocation per frame.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <string>
+
+#include "camera/rig_config.hpp"
+#include "lpsd/config.hpp"
+#include "lpsd/pipeline.hpp"
+#include "map/beacon_map.hpp"
+#include "resect/geometry.hpp"
+#include "sim/scenario.hpp"
+#include "sim/synthetic_camera.hpp"
+#include "sim/trajectory.hpp"
+#include "support/alloc_counter.hpp"
+
+namespace {
+
+using namespace lps;
+
+struct PipelineRun {
+  int epochs = 0, validated = 0, degraded = 0, coasting = 0, no_fix = 0;
+  double max_validated_h_err_m = 0, sum_h2 = 0, max_heading_err_deg = 0;
+  long allocations_in_process = 0;
+};
+
+PipelineRun run_default(double seconds, bool break_map) {
+  const std::string root = LPS_SOURCE_DIR;
+  const lpsd::LpsdConfig cfg = lpsd::load_config(root + "/firmware/config/default.yaml");
+  map::BeaconMap beacons = map::load_beacon_map(cfg.map_file);
+  if (break_map) {
+    // Beacon 5 surveyed 1 m off: its bearing disagrees with the others.
+    std::vector<map::MapBeacon> list = beacons.beacons();
+    for (auto& b : list)
+      if (b.id == 5) b.position_m.y() += 1.0;
+    beacons = map::BeaconMap(beacons.origin(), list);
+  }
+  const camera::Rig rig = camera::build_rig(cfg.rig);
+  sim::Scenario s = sim::load_scenario(cfg.source.scenario);
+  s.frames = static_cast<std::int64_t>(seconds * s.sensor.frame_rate_hz);
+  sim::SyntheticCamera cam(s);
+  const sim::TrajectoryModel truth(s.vehicle, s.scene.vibration, s.seed);
+  lpsd::DetectionParams det;
+  det.noise = {s.sensor.dn_per_e(), s.sensor.read_noise_e * s.sensor.dn_per_e(),
+               s.sensor.black_level_dn};
+  det.psf_sigma_px = s.optics.psf_sigma_px;
+  det.code = s.beacons.code;
+  det.chip_period_ns = s.beacons.chip_period_s() * 1e9;
+  det.frames_per_chip = s.beacons.frames_per_chip;
+  lpsd::PipelineConfig pc;
+  pc.estimator = cfg.estimator;
+  pc.filter = cfg.filter;
+  pc.min_bearing_sigma_rad = cfg.min_bearing_sigma_deg * M_PI / 180;
+  lpsd::Pipeline p(beacons, rig, cam.sensor(), det, pc);
+
+  PipelineRun r;
+  cam.start();
+  source::FrameView v;
+  while (cam.next(std::chrono::milliseconds(100), &v) == source::NextStatus::kFrame) {
+    const long a0 = test::allocation_count();
+    const bool closed = p.process(v);
+    if (v.timestamp_ns - s.start_time_ns > 1'000'000'000)  // after start-up
+      r.allocations_in_process += test::allocation_count() - a0;
+    if (!closed) continue;
+    const lpsd::EpochResult& e = p.epoch();
+    ++r.epochs;
+    switch (e.integrity) {
+      case nmea::Integrity::kValidated:
+        ++r.validated;
+        break;
+      case nmea::Integrity::kDegraded:
+        ++r.degraded;
+        break;
+      case nmea::Integrity::kCoasting:
+        ++r.coasting;
+        break;
+      case nmea::Integrity::kNoFix:
+        ++r.no_fix;
+        break;
+    }
+    if (e.integrity == nmea::Integrity::kNoFix) {
+      EXPECT_FALSE(e.state.has_value() && e.integrity != nmea::Integrity::kNoFix);
+      continue;
+    }
+    EXPECT_TRUE(e.state.has_value());
+    if (e.integrity != nmea::Integrity::kValidated) continue;
+    EXPECT_GE(e.beacons_used, 4) << "validated needs redundancy";
+    const resect::Pose t =
+        truth.body_pose(1e-9 * static_cast<double>(e.t_ref_ns - s.start_time_ns));
+    const double dh = (e.state->pose.position_m - t.position_m).head<2>().norm();
+    r.max_validated_h_err_m = std::max(r.max_validated_h_err_m, dh);
+    r.sum_h2 += dh * dh;
+    const double dyaw = resect::true_heading_deg(e.state->pose.R_world_body) -
+                        resect::true_heading_deg(t.R_world_body);
+    r.max_heading_err_deg = std::max(r.max_heading_err_deg, std::fabs(std::remainder(dyaw, 360.0)));
+  }
+  cam.stop();
+  return r;
+}
+
+TEST(Pipeline, DefaultScenarioGivesValidatedCentimetreFixes) {
+  const PipelineRun r = run_default(8.0, false);
+  EXPECT_GE(r.epochs, 75);
+  EXPECT_GE(r.validated, r.epochs / 3) << "validated " << r.validated << " of " << r.epochs;
+  ASSERT_GT(r.validated, 0);
+  const double rms = std::sqrt(r.sum_h2 / r.validated);
+  EXPECT_LT(rms, 0.04) << "horizontal RMS of validated fixes";
+  EXPECT_LT(r.max_validated_h_err_m, 0.15);
+  EXPECT_LT(r.max_heading_err_deg, 0.1);
+  EXPECT_EQ(r.allocations_in_process, 0) << "process() allocated";
+  std::printf(
+      "[ measured ] %d epochs: %d validated, %d degraded, %d coasting, %d no fix; "
+      "validated horizontal RMS %.2f cm, max %.2f cm, heading max %.4f deg\n",
+      r.epochs, r.validated, r.degraded, r.coasting, r.no_fix, 100 * rms,
+      100 * r.max_validated_h_err_m, r.max_heading_err_deg);
+}
+
+TEST(Pipeline, AMisSurveyedBeaconIsNeverPartOfAValidatedFixThatIsWrong) {
+  // With beacon 5 moved 1 m in the map, an epoch that uses it fails the chi-square test
+  // (excluded with >= 5 beacons: degraded) — a validated fix stays within centimetres.
+  const PipelineRun r = run_default(5.0, true);
+  EXPECT_GT(r.epochs, 40);
+  EXPECT_LT(r.max_validated_h_err_m, 0.15);
+}
+
+TEST(Pipeline, RefusesACalibrationForAnotherSensorSize) {
+  const std::string root = LPS_SOURCE_DIR;
+  lpsd::LpsdConfig cfg = lpsd::load_config(root + "/firmware/config/default.yaml");
+  const map::BeaconMap beacons = map::load_beacon_map(cfg.map_file);
+  auto& pin = std::get<camera::PinholeParams>(cfg.rig.cameras[0].params);
+  pin.width = 1280;
+  pin.height = 800;
+  const camera::Rig rig = camera::build_rig(cfg.rig);
+  source::SensorInfo info;
+  info.model = "imx296";
+  info.full_width = 1456;
+  info.full_height = 1088;
+  try {
+    lpsd::Pipeline p(beacons, rig, info, lpsd::DetectionParams{}, lpsd::PipelineConfig{});
+    FAIL() << "accepted a 1280x800 calibration on a 1456x1088 sensor";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("1280x800"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("1456x1088"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace

@@ -1,0 +1,133 @@
+// The serial link over a real pseudo-terminal: what lpsd writes arrives at a client opening the
+// link path; what the client writes comes out of read_some; nobody reading never blocks.
+#include <fcntl.h>
+#include <poll.h>
+#include <sys/stat.h>
+#include <termios.h>
+#include <unistd.h>
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <string>
+
+#include "serial/serial_link.hpp"
+
+namespace {
+
+using lps::serial::LinkError;
+using lps::serial::SerialLink;
+using lps::serial::WriteStatus;
+
+std::string temp_link() {
+  return "/tmp/lps_test_pty_" + std::to_string(::getpid()) + "_" +
+         std::to_string(std::chrono::steady_clock::now().time_since_epoch().count());
+}
+
+std::string read_for(int fd, std::size_t want, int timeout_ms) {
+  std::string got;
+  char buf[4096];
+  while (got.size() < want) {
+    pollfd p{fd, POLLIN, 0};
+    if (::poll(&p, 1, timeout_ms) <= 0) break;
+    const ssize_t n = ::read(fd, buf, sizeof buf);
+    if (n <= 0) break;
+    got.append(buf, static_cast<std::size_t>(n));
+  }
+  return got;
+}
+
+int open_client(const std::string& path) {
+  const int fd = ::open(path.c_str(), O_RDWR | O_NOCTTY);
+  if (fd >= 0) {
+    termios t{};
+    tcgetattr(fd, &t);
+    cfmakeraw(&t);
+    tcsetattr(fd, TCSANOW, &t);
+  }
+  return fd;
+}
+
+TEST(SerialLink, PtyCarriesBothDirectionsAndRemovesItsLink) {
+  const std::string link = temp_link();
+  {
+    SerialLink l = SerialLink::open_pty(link, 115200);
+    struct stat st {};
+    ASSERT_EQ(::lstat(link.c_str(), &st), 0);
+    EXPECT_TRUE(S_ISLNK(st.st_mode));
+    const int c = open_client(link);
+    ASSERT_GE(c, 0);
+    const std::string epoch = "$GNGGA,1*00\r\n$GNRMC,2*00\r\n";
+    ASSERT_EQ(l.write_all(epoch, 50'000'000), WriteStatus::kOk);
+    EXPECT_EQ(read_for(c, epoch.size(), 1000), epoch);  // raw: CR LF untouched
+    const std::string req = "$PLPSC,VERSION*2A\r\n";
+    ASSERT_EQ(::write(c, req.data(), req.size()), static_cast<ssize_t>(req.size()));
+    std::string got;
+    std::uint8_t buf[256];
+    for (int i = 0; i < 100 && got.size() < req.size(); ++i) {
+      const long n = l.read_some(buf);
+      ASSERT_GE(n, 0);
+      got.append(reinterpret_cast<char*>(buf), static_cast<std::size_t>(n));
+      if (n == 0) ::usleep(2000);
+    }
+    EXPECT_EQ(got, req);
+    ::close(c);
+  }
+  struct stat st {};
+  EXPECT_NE(::lstat(link.c_str(), &st), 0) << "the link outlived the SerialLink";
+}
+
+TEST(SerialLink, NobodyReadingNeverBlocksAndALateClientSeesFreshEpochs) {
+  const std::string link = temp_link();
+  SerialLink l = SerialLink::open_pty(link, 115200);
+  const std::string epoch(300, 'x');
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int i = 0; i < 200; ++i) {  // 60 kB into a pty nobody reads
+    const WriteStatus s = l.write_all(epoch, 20'000'000);
+    ASSERT_NE(s, WriteStatus::kError) << l.error();
+  }
+  // Not a timing assertion: a blocked write would wait here forever, not a few seconds.
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(30));
+  EXPECT_GT(l.stale_flushes(), 0u);
+  const int c = open_client(link);
+  ASSERT_GE(c, 0);
+  const std::string fresh = "$GNGGA,fresh*00\r\n";
+  ASSERT_EQ(l.write_all(fresh, 50'000'000), WriteStatus::kOk);
+  const std::string got = read_for(c, 1 << 20, 200);
+  EXPECT_LE(got.size(), 3072u + fresh.size()) << "more than one queue of stale output";
+  EXPECT_EQ(got.substr(got.size() - fresh.size()), fresh);
+  ::close(c);
+}
+
+TEST(SerialLink, RefusesUnsupportedBaudsAndMissingPortsByName) {
+  try {
+    SerialLink::open_device("/dev/null", 12345);
+    FAIL();
+  } catch (const LinkError& e) {
+    EXPECT_NE(std::string(e.what()).find("12345"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("921600"), std::string::npos);  // the supported list
+  }
+  try {
+    SerialLink::open_device("/dev/ttyNOPE9", 115200);
+    FAIL();
+  } catch (const LinkError& e) {
+    EXPECT_NE(std::string(e.what()).find("/dev/ttyNOPE9"), std::string::npos);
+  }
+  for (int b : {9600, 19200, 38400, 57600, 115200, 230400, 460800, 921600})
+    EXPECT_TRUE(lps::serial::supported_baud(b)) << b;
+}
+
+TEST(SerialLink, RefusesToReplaceARegularFileWithItsLink) {
+  const std::string path = temp_link();
+  {
+    std::FILE* f = std::fopen(path.c_str(), "w");
+    std::fclose(f);
+  }
+  EXPECT_THROW(SerialLink::open_pty(path, 115200), LinkError);
+  struct stat st {};
+  ASSERT_EQ(::lstat(path.c_str(), &st), 0);
+  EXPECT_TRUE(S_ISREG(st.st_mode));
+  ::unlink(path.c_str());
+}
+
+}  // namespace
