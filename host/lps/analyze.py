@@ -56,10 +56,19 @@ class Fixes:
     used: NDArray  # GGA satellites field: beacons used
     counts: Counter = field(default_factory=Counter)  # why sentences were not used
     notes: list[str] = field(default_factory=list)
+    # True heading (degrees) of the HDT sentence of the fix's epoch (the one before its GGA),
+    # NaN where the epoch had none.
+    heading_deg: NDArray | None = None
 
     def select(self, mask: NDArray) -> Fixes:
+        heading = None if self.heading_deg is None else self.heading_deg[mask]
         return Fixes(
-            self.t_ns[mask], self.enu_m[mask], self.quality[mask], self.used[mask], self.counts
+            self.t_ns[mask],
+            self.enu_m[mask],
+            self.quality[mask],
+            self.used[mask],
+            self.counts,
+            heading_deg=heading,
         )
 
     def __len__(self) -> int:
@@ -79,6 +88,15 @@ def _time_of_day_ns(field_text: str) -> int | None:
     return (hh * 3600 + mm * 60) * NS_PER_S + round(seconds * NS_PER_S)
 
 
+def _hdt_heading(sentence: str) -> float:
+    """The heading of a valid $--HDT sentence, or NaN (bad checksum, empty field)."""
+    try:
+        msg = pynmea2.parse(sentence, check=True)
+        return float(msg.heading) if msg.heading not in (None, "") else math.nan
+    except (pynmea2.ParseError, pynmea2.ChecksumError, ValueError, TypeError, AttributeError):
+        return math.nan
+
+
 def extract_fixes(log: Log, frame: LocalFrame, qualities: set[int] | None = None) -> Fixes:
     """Valid GGA fixes of a log in the world frame; `qualities` keeps only those GGA qualities."""
     counts: Counter = Counter()
@@ -88,13 +106,18 @@ def extract_fixes(log: Log, frame: LocalFrame, qualities: set[int] | None = None
     h: list[float] = []
     q_list: list[int] = []
     used: list[int] = []
+    heading: list[float] = []
+    epoch_heading = math.nan  # the last HDT since the previous GGA
     previous_tod: int | None = None
     day_offset = 0
     for rec in log.records:
         s = rec.sentence.strip()
+        if len(s) >= 7 and s[3:6] == "HDT" and s.startswith("$"):
+            epoch_heading = _hdt_heading(s)
         if len(s) < 7 or s[3:6] != "GGA" or not s.startswith("$"):
             counts["other sentences"] += 1
             continue
+        fix_heading, epoch_heading = epoch_heading, math.nan
         if "*" not in s:
             counts["GGA without checksum"] += 1
             continue
@@ -153,8 +176,16 @@ def extract_fixes(log: Log, frame: LocalFrame, qualities: set[int] | None = None
         h.append(alt + sep)
         q_list.append(quality)
         used.append(int(msg.num_sats) if str(msg.num_sats).isdigit() else -1)
+        heading.append(fix_heading)
     enu = frame.geodetic_to_enu(np.array(lat), np.array(lon), np.array(h)).reshape(-1, 3)
-    fixes = Fixes(np.array(t_list, dtype=np.int64), enu, np.array(q_list), np.array(used), counts)
+    fixes = Fixes(
+        np.array(t_list, dtype=np.int64),
+        enu,
+        np.array(q_list),
+        np.array(used),
+        counts,
+        heading_deg=np.array(heading, dtype=float),
+    )
     order = np.argsort(fixes.t_ns, kind="stable")
     out = fixes.select(order)
     out.counts = counts
@@ -305,6 +336,8 @@ class StaticTruth:
 class TrajectoryTruth:
     t_ns: NDArray
     enu_m: NDArray
+    # Yaw of R_world_body (docs/conventions.md: counter-clockwise from east), degrees, if given.
+    yaw_deg: NDArray | None = None
 
 
 def parse_time_ns(text: str, where: str) -> int:
@@ -348,7 +381,10 @@ def load_truth(stream: io.TextIOBase | Any, source: str) -> StaticTruth | Trajec
                 "static: name,x_m,y_m,z_m[,start_utc,end_utc]; trajectory: t_utc,x_m,y_m,z_m",
             )
     time_col = next((c for c in ("t_utc", "t_utc_ns") if c in cols), None)
-    allowed = {"x_m", "y_m", "z_m"} | ({time_col} if time_col else {"name", "start_utc", "end_utc"})
+    attitude = {"roll_deg", "pitch_deg", "yaw_deg"}
+    allowed = {"x_m", "y_m", "z_m"} | (
+        {time_col} | attitude if time_col else {"name", "start_utc", "end_utc"}
+    )
     unknown = [c for c in cols if c not in allowed]
     if unknown:
         raise LpsError(
@@ -360,6 +396,7 @@ def load_truth(stream: io.TextIOBase | Any, source: str) -> StaticTruth | Trajec
     points: list[TruthPoint] = []
     times: list[int] = []
     enu: list[list[float]] = []
+    yaw: list[float] = []
     for i, row in enumerate(reader):
         where = f"{source}: row {i + 2}"
         if None in row or any(v is None for v in row.values()):
@@ -368,6 +405,8 @@ def load_truth(stream: io.TextIOBase | Any, source: str) -> StaticTruth | Trajec
         if time_col:
             times.append(parse_time_ns(row[time_col], where))
             enu.append(xyz)
+            if "yaw_deg" in cols:
+                yaw.append(_float(row["yaw_deg"], where, "yaw_deg"))
             continue
         name = row["name"].strip()
         if not name:
@@ -390,7 +429,7 @@ def load_truth(stream: io.TextIOBase | Any, source: str) -> StaticTruth | Trajec
         t = np.array(times, dtype=np.int64)
         if np.any(np.diff(t) <= 0):
             raise LpsError(f"{source}: trajectory times must increase strictly")
-        return TrajectoryTruth(t, np.array(enu))
+        return TrajectoryTruth(t, np.array(enu), np.array(yaw) if yaw else None)
     if not points:
         raise LpsError(f"{source}: no truth points")
     windows = [p.start_ns is not None for p in points]
@@ -429,6 +468,18 @@ class Analysis:
     fixes: Fixes | None = None
     truth: StaticTruth | TrajectoryTruth | None = None
     notes: list[str] = field(default_factory=list)
+    heading_errors_deg: NDArray | None = None  # HDT - true heading, per fix with an HDT
+    heading_t_ns: NDArray | None = None
+
+
+def heading_stats(errors_deg: NDArray) -> dict[str, float]:
+    """Mean, RMS and largest absolute heading error, degrees."""
+    return {
+        "n": int(len(errors_deg)),
+        "mean_deg": float(np.mean(errors_deg)),
+        "rms_deg": float(np.sqrt(np.mean(errors_deg**2))),
+        "max_abs_deg": float(np.max(np.abs(errors_deg))),
+    }
 
 
 def analyze_static(fixes: Fixes, truth: StaticTruth) -> Analysis:
@@ -492,6 +543,16 @@ def analyze_trajectory(fixes: Fixes, truth: TrajectoryTruth) -> Analysis:
     ref = np.column_stack([np.interp(tf, tt, truth.enu_m[:, k]) for k in range(3)])
     errors = sel.enu_m - ref
     stats = error_stats(errors)
+    if truth.yaw_deg is not None and sel.heading_deg is not None:
+        have = np.isfinite(sel.heading_deg)
+        if np.any(have):
+            yaw = np.interp(tf[have], tt, np.unwrap(np.radians(truth.yaw_deg)))
+            true_heading = (90.0 - np.degrees(yaw)) % 360.0  # conventions.md: true heading
+            err = (sel.heading_deg[have] - true_heading + 180.0) % 360.0 - 180.0
+            result.heading_errors_deg = err
+            result.heading_t_ns = sel.t_ns[have]
+        else:
+            result.notes.append("the truth has yaw_deg but the log has no HDT headings")
     result.groups.append(GroupResult("trajectory", None, sel, errors, stats))
     result.overall = stats
     result.fixes = sel
@@ -576,6 +637,12 @@ def format_analysis(a: Analysis) -> str:
             f"overall: mean error (bias) x, y, z = {bias} cm; horizontal RMS {_cm(s.rms_h_m)} cm;"
             f" 3-D median {_cm(s.median_3d_m)}, R95 {_cm(s.r95_3d_m)}, max {_cm(s.max_3d_m)} cm"
         )
+    if a.heading_errors_deg is not None and len(a.heading_errors_deg):
+        h = heading_stats(a.heading_errors_deg)
+        out.append(
+            f"heading (HDT - truth): n {h['n']}, mean {h['mean_deg']:.4f}, RMS {h['rms_deg']:.4f},"
+            f" max {h['max_abs_deg']:.4f} deg"
+        )
     return "\n".join(out) + "\n"
 
 
@@ -596,6 +663,8 @@ def analysis_json(a: Analysis) -> dict[str, Any]:
         out["overall"] = a.overall.as_json()
     if a.line is not None:
         out["line"] = a.line.as_json()
+    if a.heading_errors_deg is not None and len(a.heading_errors_deg):
+        out["heading"] = heading_stats(a.heading_errors_deg)
     return out
 
 
@@ -716,6 +785,13 @@ def plot_analysis(a: Analysis, directory: str, beacon_map: BeaconMap | None = No
         ax.set_ylabel("error (cm)")
     ax.set_xlabel("time since the first fix (s)")
     _finish(fig, ax, "error over time", os.path.join(directory, "error_time.png"), paths)
+
+    if a.heading_errors_deg is not None and a.heading_t_ns is not None and len(a.heading_t_ns):
+        fig, ax = plt.subplots(figsize=(8, 3))
+        ax.plot((a.heading_t_ns - t0) / NS_PER_S, a.heading_errors_deg, ".", ms=2, label="HDT")
+        ax.set_ylabel("heading error (deg)")
+        ax.set_xlabel("time since the first fix (s)")
+        _finish(fig, ax, "heading error", os.path.join(directory, "heading_time.png"), paths)
     return paths
 
 
