@@ -645,7 +645,9 @@ RunSummary Daemon::run(const std::atomic<bool>& stop) {
     std::int64_t now = mono_ns();
     if (now >= end_ns) break;
     service_link(now);
+    const std::int64_t c0 = clock_ns(CLOCK_THREAD_CPUTIME_ID);
     const source::NextStatus st = source_->next(std::chrono::milliseconds(20), &view);
+    source_cpu_ns_ += clock_ns(CLOCK_THREAD_CPUTIME_ID) - c0;
     now = mono_ns();
     if (st == source::NextStatus::kEnd) break;
     if (st == source::NextStatus::kError) {
@@ -672,7 +674,9 @@ RunSummary Daemon::run(const std::atomic<bool>& stop) {
       if (release > now) sleep_until(std::min(release, end_ns));
     }
     ++summary_.frames;
+    const std::int64_t c1 = clock_ns(CLOCK_THREAD_CPUTIME_ID);
     const bool closed = pipeline_->process(view);
+    pipeline_cpu_ns_ += clock_ns(CLOCK_THREAD_CPUTIME_ID) - c1;
     if (windows_) {
       const source::Window w = windows_->update(pipeline_->tracker().tracks());
       if (!(w == source_->window())) source_->request_window(w);
@@ -688,6 +692,12 @@ RunSummary Daemon::run(const std::atomic<bool>& stop) {
   s.frames = pipeline_->stats().frames;
   latency_percentiles(&s.latency_p50_ms, &s.latency_p99_ms, &s.latency_max_ms);
   s.latency_measured = realtime_ && latency_count_ > 0;
+  if (s.frames > 0) {
+    s.pipeline_cpu_us_per_frame =
+        1e-3 * static_cast<double>(pipeline_cpu_ns_) / static_cast<double>(s.frames);
+    s.source_cpu_us_per_frame =
+        1e-3 * static_cast<double>(source_cpu_ns_) / static_cast<double>(s.frames);
+  }
   return s;
 }
 
@@ -704,6 +714,8 @@ std::string Daemon::summary_json(const RunSummary& s) const {
   j["no_fix"] = s.no_fix;
   j["gated"] = pipeline_->stats().gated;
   j["unknown_ids"] = pipeline_->stats().unknown_ids;
+  j["pipeline_cpu_us_per_frame"] = s.pipeline_cpu_us_per_frame;
+  j["source_cpu_us_per_frame"] = s.source_cpu_us_per_frame;
   if (s.latency_measured) {
     j["latency_p50_ms"] = s.latency_p50_ms;
     j["latency_p99_ms"] = s.latency_p99_ms;

@@ -55,6 +55,8 @@ struct RunSummary {
   std::uint64_t validated = 0, degraded = 0, coasting = 0, no_fix = 0;
   double latency_p50_ms = 0, latency_p99_ms = 0, latency_max_ms = 0;
   bool latency_measured = false;
+  double pipeline_cpu_us_per_frame = 0;  // this thread's CPU in Pipeline::process per frame
+  double source_cpu_us_per_frame = 0;    // and in the source's next() (the simulator renders)
   int exit_code = 0;
 };
 
@@ -117,6 +119,7 @@ class Daemon : private protocol::MaintenanceBackend {
   mutable std::array<std::int64_t, kLatencies> latency_scratch_{};
   std::size_t latency_count_ = 0, latency_head_ = 0;
   RunSummary summary_;
+  std::int64_t pipeline_cpu_ns_ = 0, source_cpu_ns_ = 0;
   EpochResult last_epoch_;
 };
 
