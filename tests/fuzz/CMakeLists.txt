@@ -55,3 +55,14 @@ lps_add_fuzzer(fuzz_sentence_parser fuzz_sentence_parser.cpp ${_protocol_src}/se
                ${PROJECT_SOURCE_DIR}/firmware/src/nmea/sentence_writer.cpp)
 target_include_directories(fuzz_sentence_parser PRIVATE ${PROJECT_SOURCE_DIR}/firmware/src)
 target_link_libraries(fuzz_sentence_parser PRIVATE lps_warnings)
+
+# lpsd's configuration loader (firmware/config/default.yaml seeds it), compiled in for coverage;
+# the rig section goes through the camera sources as in fuzz_rig_config.
+lps_add_fuzzer(fuzz_lpsd_config fuzz_lpsd_config.cpp
+               ${PROJECT_SOURCE_DIR}/firmware/src/lpsd/config.cpp ${_camera_src}/rig_config.cpp
+               ${_camera_src}/rig.cpp ${_camera_src}/pinhole.cpp ${_camera_src}/fisheye.cpp
+               ${_camera_src}/ocam.cpp ${_camera_src}/ocam_calib_file.cpp
+               ${_camera_src}/opencv_calibration.cpp)
+target_include_directories(fuzz_lpsd_config PRIVATE ${PROJECT_SOURCE_DIR}/firmware/src)
+target_link_libraries(fuzz_lpsd_config PRIVATE lps_nmea lps_filter lps_resect lps_serial
+                                               lps_config PkgConfig::LPS_FUZZ_YAMLCPP lps_warnings)

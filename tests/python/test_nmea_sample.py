@@ -1,9 +1,5 @@
-"""lpsd's NMEA epochs (build/bin/lps-nmea-sample) parse in pynmea2 and obey AgOpenGPS AgIO's rules.
-
-AgIO's rules, as issue 5 lists them from its source: GP/GN talkers only; CR-terminated sentences;
-uppercase hex checksums; GGA keeps all its fields (AgIO wants more than 13 words); a read chunk
-over 301 characters is dropped whole; VTG is its only speed source; HDT or $PAOGI carry true
-heading ($PAOGI needs more than 14 words); its RTK alarm fires whenever GGA quality is not 4.
+"""lpsd's NMEA epochs (build/bin/lps-nmea-sample) parse in pynmea2 and obey AgOpenGPS AgIO's rules
+(tests/python/nmea_rules.py lists them, from issue 5).
 """
 
 import re
@@ -11,52 +7,15 @@ import subprocess
 
 import pynmea2
 import pytest
+from nmea_rules import agio_check, split
 
 PROFILES = ["gpsd", "agopengps", "all"]
 STATES = ["validated", "degraded", "coasting", "none"]
-SENTENCE = re.compile(r"^\$([A-Z0-9]+)(,[^*\r\n]*)?\*([0-9A-F]{2})\r\n$")
-
-
 def epoch(lps_bin, *args: str) -> str:
     out = subprocess.run(
         [str(lps_bin("lps-nmea-sample")), *args], capture_output=True, check=True, timeout=10
     )
     return out.stdout.decode("ascii")  # bytes: text mode would turn CRLF into LF
-
-
-def split(text: str) -> list[str]:
-    parts = text.split("\r\n")
-    assert parts[-1] == "", "the epoch must end with CRLF"
-    return [p + "\r\n" for p in parts[:-1]]
-
-
-def checksum(body: str) -> int:
-    x = 0
-    for ch in body:
-        x ^= ord(ch)
-    return x
-
-
-def agio_check(text: str) -> None:
-    """Raises AssertionError where AgIO would drop or misread the epoch."""
-    assert len(text) <= 301, f"AgIO drops a chunk of {len(text)} > 301 characters"
-    sentences = split(text)
-    words = {}
-    for s in sentences:
-        m = SENTENCE.match(s)
-        assert m, f"not $...*HH<CR><LF> with uppercase hex: {s!r}"
-        body = s[1 : s.index("*")]
-        assert int(m.group(3), 16) == checksum(body), s
-        address = m.group(1)
-        if not address.startswith("P"):
-            assert address[:2] in ("GP", "GN"), f"AgIO ignores talker {address[:2]}"
-        words[address if address.startswith("P") else address[2:]] = ("$" + body).split(",")
-    assert "VTG" in words, "VTG is AgIO's only speed source"
-    assert "GGA" in words and len(words["GGA"]) > 13, "AgIO wants GGA with all its fields"
-    heading_from = [w for w in ("HDT", "PAOGI") if w in words]
-    assert heading_from, "no true heading for AgIO (HDT or PAOGI)"
-    if "PAOGI" in words:
-        assert len(words["PAOGI"]) > 14, "AgIO wants PAOGI with more than 14 words"
 
 
 @pytest.mark.parametrize("profile", PROFILES)

@@ -14,18 +14,11 @@ import numpy as np
 import pynmea2
 import pytest
 from lps.geodesy import GeodeticPoint, LocalFrame
+from nmea_rules import angle_diff_deg, true_heading_deg
 
 VECTORS = Path(__file__).resolve().parents[1] / "vectors"
 CASES = json.loads((VECTORS / "nmea_epochs.json").read_text())["cases"]
 QUALITY = {"validated": 4, "degraded": 5, "coasting": 6, "none": 0}
-
-
-def rotation(rpy_deg):
-    r, p, y = (math.radians(a) for a in rpy_deg)
-    rz = np.array([[math.cos(y), -math.sin(y), 0], [math.sin(y), math.cos(y), 0], [0, 0, 1]])
-    ry = np.array([[math.cos(p), 0, math.sin(p)], [0, 1, 0], [-math.sin(p), 0, math.cos(p)]])
-    rx = np.array([[1, 0, 0], [0, math.cos(r), -math.sin(r)], [0, math.sin(r), math.cos(r)]])
-    return rz @ ry @ rx
 
 
 def sentences(case):
@@ -57,10 +50,9 @@ def test_epoch_content_agrees_with_python_geodesy(case):
     assert float(gga.altitude) == pytest.approx(float(h), abs=0.006)
     assert int(gga.num_sats) == case["used"]
     # True heading: the body x axis in the ENU frame at the vehicle's own latitude/longitude.
-    x_local = frame.local_rotation(np.array(case["enu_m"])) @ rotation(case["rpy_deg"])[:, 0]
-    heading = math.degrees(math.atan2(x_local[0], x_local[1])) % 360.0
+    heading = true_heading_deg(frame, case["enu_m"], case["rpy_deg"])
     hdt = float(pynmea2.parse(s["GNHDT"]).heading)
-    assert (hdt - heading + 180.0) % 360.0 - 180.0 == pytest.approx(0.0, abs=6e-4)
+    assert angle_diff_deg(hdt, heading) == pytest.approx(0.0, abs=6e-4)
     if "PAOGI" in s:
         words = s["PAOGI"].split("*")[0].split(",")
         assert len(words) > 14 and float(words[12]) == pytest.approx(hdt, abs=1e-3)
