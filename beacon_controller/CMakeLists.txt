@@ -11,12 +11,11 @@ add_library(lps_beacond STATIC
   src/beacond/sim_lines.cpp
   src/beacond/lines_factory.cpp
   src/beacond/scheduler.cpp
-  src/beacond/realtime.cpp
   src/beacond/control.cpp
   src/beacond/serial_port.cpp
   src/beacond/daemon.cpp)
 target_include_directories(lps_beacond PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(lps_beacond PUBLIC lps_codebook PRIVATE lps_config PkgConfig::YAMLCPP lps_warnings)
+target_link_libraries(lps_beacond PUBLIC lps_codebook lps_rt PRIVATE lps_config PkgConfig::YAMLCPP lps_warnings)
 find_package(Threads REQUIRED)
 target_link_libraries(lps_beacond PUBLIC Threads::Threads)
 if(LPS_FUZZ)

@@ -17,7 +17,7 @@
 #include "beacond/clock.hpp"
 #include "beacond/config.hpp"
 #include "beacond/lateness_stats.hpp"
-#include "beacond/realtime.hpp"
+#include "rt/realtime.hpp"
 #include "beacond/scheduler.hpp"
 #include "beacond/timeline.hpp"
 
@@ -77,8 +77,8 @@ int main(int argc, char** argv) {
     const auto cfg = lps::beacond::load_config(config, book);
     const Timeline t = build_timeline(cfg, book, lps::beacond::Mode::kRun);
     std::string why;
-    const bool locked = lps::beacond::lock_memory(why);
-    const bool fifo = lps::beacond::make_current_thread_fifo(50, why);
+    const bool locked = lps::rt::lock_memory(why);
+    const bool fifo = lps::rt::make_current_thread_fifo(50, why);
     std::printf(
         "beacond lateness benchmark: %.1f s each, %zu edges/period of %.1f ms, "
         "mlockall %s, SCHED_FIFO %s\n",

@@ -27,9 +27,12 @@ def test_record_keeps_every_line_with_its_receive_time():
     assert parsed.header["baud"] == 921600 and not parsed.bad_lines
     lines = [r.sentence for r in parsed.records]
     assert len(lines) == stats.lines > 100
-    # What the peer sent, up to the last line we saw complete, is exactly what was logged.
+    # What the peer sent from the first line the logger saw whole (lines sent before the port
+    # was open are not the logger's) to the last, is exactly what was logged: nothing lost.
     expected = sent.decode("latin-1").split("\r\n")
-    assert lines == expected[: len(lines)]
+    starts = [k for k in range(len(expected)) if expected[k : k + len(lines)] == lines]
+    assert starts, "the log is not one unbroken run of what the peer sent"
+    assert starts[0] < 50, "the logger missed more than its start-up"
     assert all(device.parse_sentence(s.encode()) for s in lines)
     times = [r.rx_utc_ns for r in parsed.records]
     assert times == sorted(times) and t0 <= times[0] and times[-1] <= t1

@@ -5,7 +5,7 @@
 #include <sstream>
 
 #include "beacond/control.hpp"
-#include "beacond/realtime.hpp"
+#include "rt/realtime.hpp"
 #include "beacond/scheduler.hpp"
 #include "codebook/chip_decoder.hpp"
 
@@ -51,7 +51,7 @@ void Daemon::start() {
   config_ = load_config(options_.config_path, book_);
   open(config_);
   std::string why;
-  mlocked_ = options_.realtime && lock_memory(why);
+  mlocked_ = options_.realtime && rt::lock_memory(why);
   rt_note_ = mlocked_            ? "mlockall: yes"
              : options_.realtime ? "mlockall: not permitted (" + why + ")"
                                  : "mlockall: not requested";
@@ -67,7 +67,7 @@ void Daemon::start_mode(Mode mode) {
   thread_ = std::thread([this] {
     if (options_.realtime) {
       std::string why;
-      fifo_ = make_current_thread_fifo(options_.rt_priority, why);
+      fifo_ = rt::make_current_thread_fifo(options_.rt_priority, why);
       std::lock_guard lock(failure_mutex_);
       fifo_note_ = fifo_ ? "SCHED_FIFO: yes (priority " + std::to_string(options_.rt_priority) + ")"
                          : "SCHED_FIFO: not permitted (" + why + "), running SCHED_OTHER";

@@ -312,6 +312,12 @@ LpsdConfig parse_config(const std::string& yaml_text, const std::string& source,
       c.maintenance.firmware_self_test_s =
           r.number(m["firmware_self_test_s"], "maintenance.firmware_self_test_s", 1, 600);
   }
+  if (const YAML::Node rt = root["realtime"]) {
+    r.check_map(rt, "realtime", {"enabled", "priority"});
+    if (rt["enabled"]) c.realtime = r.boolean(rt["enabled"], "realtime.enabled");
+    if (rt["priority"])
+      c.rt_priority = static_cast<int>(r.integer(rt["priority"], "realtime.priority", 1, 99));
+  }
   return c;
 }
 

@@ -80,6 +80,8 @@ struct LpsdConfig {
   std::string serial_port = "-";  // a device path, "-" (stdout), pty:LINK or file:PATH
   int baud = 115200;
   MaintenanceSettings maintenance;
+  bool realtime = true;  // mlockall + SCHED_FIFO for the loop, when the kernel permits
+  int rt_priority = 20;
 };
 
 // Loads and validates (throws ConfigError naming file, line and key).

@@ -17,6 +17,7 @@
 #include <stdexcept>
 
 #include "resect/geometry.hpp"
+#include "rt/realtime.hpp"
 #include "sim/scenario.hpp"
 #include "sim/synthetic_camera.hpp"
 #if defined(LPS_HAVE_LIBCAMERA)
@@ -416,7 +417,8 @@ std::size_t Daemon::status(std::span<char> out) {
        ",frames=" + std::to_string(pipeline_->stats().frames) +
        ",dropped=" + std::to_string(pipeline_->stats().dropped_frames) +
        ",uptime_s=" + fmt(1e-9 * static_cast<double>(mono_ns() - start_ns_), 0) +
-       ",sensor=" + sensor_text_ + ",source=" + source_text_ + ",firmware=" + firmware_state_;
+       ",sensor=" + sensor_text_ + ",firmware=" + firmware_state_ +
+       ",sched=" + (fifo_ ? "fifo" : "normal");
   return put(out, 0, s);
 }
 
@@ -629,6 +631,17 @@ void Daemon::service_link(std::int64_t now_ns) {
 }
 
 RunSummary Daemon::run(const std::atomic<bool>& stop) {
+  if (config_.realtime) {
+    // Frame in, epoch out is the deadline: lock memory and run the loop SCHED_FIFO when the
+    // kernel permits (root or CAP_SYS_NICE / RLIMIT_RTPRIO); otherwise say so and go on.
+    std::string why;
+    const bool locked = rt::lock_memory(why);
+    if (!locked && !options_.quiet) std::fprintf(stderr, "lpsd: note: mlockall: %s\n", why.c_str());
+    fifo_ = rt::make_current_thread_fifo(config_.rt_priority, why);
+    if (!fifo_ && !options_.quiet)
+      std::fprintf(stderr, "lpsd: note: SCHED_FIFO %d refused (%s): normal scheduling\n",
+                   config_.rt_priority, why.c_str());
+  }
   source_->start();
   if (config_.source.window && !source_->request_window(*config_.source.window))
     std::fprintf(stderr, "lpsd: warning: the source refused readout window %d,%d %dx%d\n",
@@ -714,6 +727,7 @@ std::string Daemon::summary_json(const RunSummary& s) const {
   j["no_fix"] = s.no_fix;
   j["gated"] = pipeline_->stats().gated;
   j["unknown_ids"] = pipeline_->stats().unknown_ids;
+  j["sched"] = fifo_ ? "fifo" : "normal";
   j["pipeline_cpu_us_per_frame"] = s.pipeline_cpu_us_per_frame;
   j["source_cpu_us_per_frame"] = s.source_cpu_us_per_frame;
   if (s.latency_measured) {

@@ -107,6 +107,7 @@ class Daemon : private protocol::MaintenanceBackend {
   std::string sensor_text_;
   std::string source_text_;
   std::string firmware_state_ = "ok";
+  bool fifo_ = false;
   std::int64_t source_offset_ns_ = 0;  // source time + offset = CLOCK_MONOTONIC
   bool offset_known_ = false;
   bool realtime_ = true;

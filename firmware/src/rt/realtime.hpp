@@ -1,12 +1,13 @@
-// Real-time set-up: mlockall for the process, SCHED_FIFO for the timing thread, when permitted.
+// Real-time set-up: mlockall for the process, SCHED_FIFO for a timing-critical thread (beacond's
+// scheduler, lpsd's loop), when permitted.
 #pragma once
 
 #include <string>
 
-namespace lps::beacond {
+namespace lps::rt {
 
 // Both return true on success; on failure `why` says what the kernel answered.
 bool lock_memory(std::string& why);
 bool make_current_thread_fifo(int priority, std::string& why);
 
-}  // namespace lps::beacond
+}  // namespace lps::rt

@@ -1,5 +1,5 @@
 // Real-time set-up.
-#include "beacond/realtime.hpp"
+#include "rt/realtime.hpp"
 
 #include <pthread.h>
 #include <sched.h>
@@ -8,7 +8,7 @@
 #include <cerrno>
 #include <cstring>
 
-namespace lps::beacond {
+namespace lps::rt {
 
 bool lock_memory(std::string& why) {
   if (mlockall(MCL_CURRENT | MCL_FUTURE) == 0) return true;
@@ -25,4 +25,4 @@ bool make_current_thread_fifo(int priority, std::string& why) {
   return false;
 }
 
-}  // namespace lps::beacond
+}  // namespace lps::rt
