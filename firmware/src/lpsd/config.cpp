@@ -26,7 +26,8 @@ void parse_source(const Reader& r, const YAML::Node& n, const std::string& base,
   r.check_map(
       n, "source",
       {"kind", "scenario", "replay", "pace", "camera", "mode", "bit_depth", "exposure_us",
-       "analogue_gain", "frame_rate_hz", "sensor_subdev", "shutter", "line_time_ns", "window"});
+       "analogue_gain", "frame_rate_hz", "sensor_subdev", "shutter", "line_time_ns", "window",
+               "cameras"});
   if (!n["kind"]) r.fail(n, "source.kind", "required", "synthetic, replay or libcamera");
   const std::string kind = r.choice(n["kind"], "source.kind", {"synthetic", "replay", "libcamera"});
   s->kind = kind == "synthetic" ? SourceKind::kSynthetic
@@ -63,6 +64,16 @@ void parse_source(const Reader& r, const YAML::Node& n, const std::string& base,
         r.choice(n["shutter"], "source.shutter", {"global", "rolling"}) == "rolling";
   if (n["line_time_ns"])
     s->line_time_ns = r.integer(n["line_time_ns"], "source.line_time_ns", 0, 1'000'000);
+  if (const YAML::Node cams = n["cameras"]) {
+    if (!cams.IsSequence() || cams.size() == 0 || cams.size() > 8)
+      r.fail(cams, "source.cameras", "expected a list of 1 .. 8 rig camera names");
+    for (std::size_t i = 0; i < cams.size(); ++i) {
+      const std::string name = r.text(cams[i], "source.cameras[" + std::to_string(i) + "]", 64);
+      for (const std::string& other : s->cameras)
+        if (other == name) r.fail(cams[i], "source.cameras", "'" + name + "' appears twice");
+      s->cameras.push_back(name);
+    }
+  }
   if (const YAML::Node w = n["window"]) {
     if (!w.IsSequence() || w.size() != 4)
       r.fail(w, "source.window", "expected [x, y, width, height]");

@@ -10,6 +10,7 @@
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "camera/rig_config.hpp"
 #include "filter/pose_filter.hpp"
@@ -41,6 +42,9 @@ struct SourceConfig {
   bool rolling_shutter = false;
   std::int64_t line_time_ns = 0;
   std::optional<source::Window> window;  // fixed readout window (full sensor if absent)
+  // Rig camera names, one source each (synthetic: one simulated camera per name); empty: the
+  // rig's first camera.
+  std::vector<std::string> cameras;
 };
 
 struct DetectionConfig {

@@ -141,7 +141,23 @@ Daemon::Daemon(const DaemonOptions& options) : options_(options) {
     throw ConfigError(e.what());
   }
 
-  DetectionParams det;
+  // Which rig camera each source is: source.cameras (names), else the rig's first camera.
+  if (config_.source.cameras.empty()) {
+    camera_indices_ = {0};
+  } else {
+    for (const std::string& name : config_.source.cameras) {
+      const std::size_t i = rig_->find(name);
+      if (i >= rig_->size())
+        throw ConfigError(config_.source_file + ": source.cameras: '" + name +
+                          "' is not a camera of the rig");
+      camera_indices_.push_back(i);
+    }
+    if (camera_indices_.size() > 1 && config_.source.kind != SourceKind::kSynthetic)
+      throw ConfigError(config_.source_file +
+                        ": source.cameras: several cameras need the synthetic source (one "
+                        "libcamera or replay stream per lpsd today)");
+  }
+  DetectionParams& det = det_;
   switch (config_.source.kind) {
     case SourceKind::kSynthetic: {
       scenario_ = std::make_unique<sim::Scenario>(sim::load_scenario(config_.source.scenario));
@@ -164,7 +180,22 @@ Daemon::Daemon(const DaemonOptions& options) : options_(options) {
                           std::to_string(s.beacons.frames_per_chip) + ")");
       compare_map_with_scenario(*map_, s);
       readout_line_ns_ = s.sensor.line_time_us * 1e3;
-      source_ = std::make_unique<sim::SyntheticCamera>(s);
+      // One simulated camera per rig camera, mounted where the rig says, each with its own
+      // sensor noise (seed); the beacons (clocks resolved at load) are the same world.
+      const Eigen::Matrix3d forward = sim::mount_rotation(Eigen::Vector3d::Zero());
+      for (std::size_t k = 0; k < camera_indices_.size(); ++k) {
+        sim::Scenario sk = s;
+        const camera::RigCamera& rc = rig_->camera(camera_indices_[k]);
+        if (camera_indices_.size() > 1 || !config_.source.cameras.empty()) {
+          const resect::RollPitchYaw rpy =
+              resect::roll_pitch_yaw(rc.R_body_camera * forward.transpose());
+          sk.vehicle.camera_position_m = rc.t_body_camera_m;
+          sk.vehicle.camera_rpy_deg =
+              Eigen::Vector3d(rpy.roll_rad, rpy.pitch_rad, rpy.yaw_rad) * 180.0 / M_PI;
+          sk.seed = s.seed + 1000003ull * k;
+        }
+        sources_.push_back(std::make_unique<sim::SyntheticCamera>(sk));
+      }
       source_text_ = "synthetic";
       trajectory_ = std::make_unique<sim::TrajectoryModel>(s.vehicle, s.scene.vibration, s.seed);
       break;
@@ -172,7 +203,7 @@ Daemon::Daemon(const DaemonOptions& options) : options_(options) {
     case SourceKind::kReplay: {
       source::ReplayConfig rc;
       rc.path = config_.source.replay;
-      source_ = std::make_unique<source::ReplaySource>(rc);
+      sources_.push_back(std::make_unique<source::ReplaySource>(rc));
       source_text_ = "replay";
       break;
     }
@@ -191,7 +222,7 @@ Daemon::Daemon(const DaemonOptions& options) : options_(options) {
       lc.sensor_subdev = config_.source.sensor_subdev;
       lc.rolling_shutter = config_.source.rolling_shutter;
       lc.line_time_ns = config_.source.line_time_ns;
-      source_ = std::make_unique<source::LibcameraSource>(lc);
+      sources_.push_back(std::make_unique<source::LibcameraSource>(lc));
       source_text_ = "libcamera";
       break;
 #else
@@ -213,16 +244,19 @@ Daemon::Daemon(const DaemonOptions& options) : options_(options) {
   realtime_ =
       config_.source.pace == Pacing::kRealtime || config_.source.kind == SourceKind::kLibcamera;
 
-  const source::SensorInfo& info = source_->sensor();
+  const source::SensorInfo& info = sources_[0]->sensor();
   sensor_text_ = std::to_string(info.full_width) + "x" + std::to_string(info.full_height);
+  std::vector<source::SensorInfo> sensors;
+  for (const auto& src : sources_) sensors.push_back(src->sensor());
   PipelineConfig pc;
   pc.epoch_period_ns = static_cast<std::int64_t>(std::llround(1e9 / config_.rate_hz));
   pc.estimator = config_.estimator;
   pc.filter = config_.filter;
   pc.min_bearing_sigma_rad = config_.min_bearing_sigma_deg * M_PI / 180.0;
   pc.motion_compensation = config_.motion_compensation;
+  pc.camera_indices = camera_indices_;
   try {
-    pipeline_ = std::make_unique<Pipeline>(*map_, *rig_, info, det, pc);
+    pipeline_ = std::make_unique<Pipeline>(*map_, *rig_, sensors, det, pc);
   } catch (const std::invalid_argument& e) {
     throw ConfigError(config_.source_file + ": " + e.what());
   }
@@ -436,7 +470,7 @@ protocol::Reason Daemon::check_upload(protocol::FileKind kind, const std::string
       case protocol::FileKind::kCalibration: {
         const camera::Rig rig = camera::build_rig(camera::load_rig_config(staged));
         const camera::CameraModel& m = *rig.camera(0).model;
-        const source::SensorInfo& info = source_->sensor();
+        const source::SensorInfo& info = sources_[0]->sensor();
         if (m.width() != info.full_width || m.height() != info.full_height) {
           *detail = "calibration is for " + std::to_string(m.width()) + "x" +
                     std::to_string(m.height()) + " but the sensor is " + sensor_text_;
@@ -486,8 +520,9 @@ void Daemon::committed(protocol::FileKind kind) {
       case protocol::FileKind::kCalibration: {
         auto rig = std::make_unique<camera::Rig>(camera::build_rig(
             camera::load_rig_config(store_->current_path(protocol::FileKind::kCalibration))));
-        pipeline_ = std::make_unique<Pipeline>(*map_, *rig, source_->sensor(), DetectionParams{},
-                                               pipeline_->config());
+        std::vector<source::SensorInfo> sensors;
+        for (const auto& src : sources_) sensors.push_back(src->sensor());
+        pipeline_ = std::make_unique<Pipeline>(*map_, *rig, sensors, det_, pipeline_->config());
         rig_ = std::move(rig);
         break;
       }
@@ -631,7 +666,7 @@ void Daemon::service_link(std::int64_t now_ns) {
 }
 
 RunSummary Daemon::run(const std::atomic<bool>& stop) {
-  if (config_.realtime) {
+  if (config_.realtime && realtime_) {  // never SCHED_FIFO a loop that runs flat out (asap)
     // Frame in, epoch out is the deadline: lock memory and run the loop SCHED_FIFO when the
     // kernel permits (root or CAP_SYS_NICE / RLIMIT_RTPRIO); otherwise say so and go on.
     std::string why;
@@ -642,8 +677,9 @@ RunSummary Daemon::run(const std::atomic<bool>& stop) {
       std::fprintf(stderr, "lpsd: note: SCHED_FIFO %d refused (%s): normal scheduling\n",
                    config_.rt_priority, why.c_str());
   }
-  source_->start();
-  if (config_.source.window && !source_->request_window(*config_.source.window))
+  for (auto& src : sources_) src->start();
+  source::FrameSource* const source0 = sources_[0].get();
+  if (config_.source.window && !source0->request_window(*config_.source.window))
     std::fprintf(stderr, "lpsd: warning: the source refused readout window %d,%d %dx%d\n",
                  config_.source.window->x, config_.source.window->y, config_.source.window->width,
                  config_.source.window->height);
@@ -659,14 +695,14 @@ RunSummary Daemon::run(const std::atomic<bool>& stop) {
     if (now >= end_ns) break;
     service_link(now);
     const std::int64_t c0 = clock_ns(CLOCK_THREAD_CPUTIME_ID);
-    const source::NextStatus st = source_->next(std::chrono::milliseconds(20), &view);
+    const source::NextStatus st = source0->next(std::chrono::milliseconds(20), &view);
     source_cpu_ns_ += clock_ns(CLOCK_THREAD_CPUTIME_ID) - c0;
     now = mono_ns();
     if (st == source::NextStatus::kEnd) break;
     if (st == source::NextStatus::kError) {
       if (errors++ % 100 == 0)
         std::fprintf(stderr, "lpsd: source error: %.*s\n",
-                     static_cast<int>(source_->last_error().size()), source_->last_error().data());
+                     static_cast<int>(source0->last_error().size()), source0->last_error().data());
     }
     if (st != source::NextStatus::kFrame) {
       if (now - last_write_ns_ > 2 * pipeline_->config().epoch_period_ns) emit_no_fix(now);
@@ -687,12 +723,22 @@ RunSummary Daemon::run(const std::atomic<bool>& stop) {
       if (release > now) sleep_until(std::min(release, end_ns));
     }
     ++summary_.frames;
+    // The other cameras' frames of this instant first: source 0's frame closes the epoch.
+    for (std::size_t k = 1; k < sources_.size(); ++k) {
+      const std::int64_t c2 = clock_ns(CLOCK_THREAD_CPUTIME_ID);
+      const source::NextStatus sk = sources_[k]->next(std::chrono::milliseconds(20), &other_view_);
+      source_cpu_ns_ += clock_ns(CLOCK_THREAD_CPUTIME_ID) - c2;
+      if (sk != source::NextStatus::kFrame) continue;
+      const std::int64_t c3 = clock_ns(CLOCK_THREAD_CPUTIME_ID);
+      pipeline_->process(other_view_, k);
+      pipeline_cpu_ns_ += clock_ns(CLOCK_THREAD_CPUTIME_ID) - c3;
+    }
     const std::int64_t c1 = clock_ns(CLOCK_THREAD_CPUTIME_ID);
-    const bool closed = pipeline_->process(view);
+    const bool closed = pipeline_->process(view, 0);
     pipeline_cpu_ns_ += clock_ns(CLOCK_THREAD_CPUTIME_ID) - c1;
     if (windows_) {
       const source::Window w = windows_->update(pipeline_->tracker().tracks());
-      if (!(w == source_->window())) source_->request_window(w);
+      if (!(w == source0->window())) source0->request_window(w);
     }
     if (closed) {
       emit_epoch(pipeline_->epoch(), mono_ns());
@@ -700,7 +746,7 @@ RunSummary Daemon::run(const std::atomic<bool>& stop) {
       pipeline_->set_utc_offset(utc_offset_ns_);
     }
   }
-  source_->stop();
+  for (auto& src : sources_) src->stop();
   RunSummary s = summary_;
   s.frames = pipeline_->stats().frames;
   latency_percentiles(&s.latency_p50_ms, &s.latency_p99_ms, &s.latency_max_ms);

@@ -21,6 +21,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "camera/rig.hpp"
 #include "decode/window_controller.hpp"
@@ -97,7 +98,10 @@ class Daemon : private protocol::MaintenanceBackend {
   std::unique_ptr<map::BeaconMap> map_;
   std::unique_ptr<map::BeaconMap> pending_map_;
   std::unique_ptr<camera::Rig> rig_;
-  std::unique_ptr<source::FrameSource> source_;
+  std::vector<std::unique_ptr<source::FrameSource>> sources_;  // one per source camera
+  std::vector<std::size_t> camera_indices_;                    // their rig cameras
+  source::FrameView other_view_;
+  DetectionParams det_;
   std::unique_ptr<Pipeline> pipeline_;
   std::unique_ptr<decode::WindowController> windows_;
   std::unique_ptr<nmea::EpochWriter> writer_;

@@ -37,27 +37,39 @@ resect::Mat3 exp_so3(const resect::Vec3& w) {
 }  // namespace
 
 Pipeline::Pipeline(const map::BeaconMap& map, const camera::Rig& rig,
-                   const source::SensorInfo& sensor, const DetectionParams& detection,
+                   std::span<const source::SensorInfo> sensors, const DetectionParams& detection,
                    PipelineConfig config)
     : map_(&map),
       rig_(rig),
       config_(std::move(config)),
       book_(detection.code),
       chips_(book_, 1),
-      detector_(sensor.full_width, sensor.full_height, sensor.bit_depth,
-                differencer_config(detection)),
-      tracker_(chips_, tracker_config(detection)),
       filter_(config_.filter) {
-  if (config_.camera_index >= rig_.size())
-    throw std::invalid_argument("pipeline: camera index " + std::to_string(config_.camera_index) +
-                                " is not in the rig (" + std::to_string(rig_.size()) + " cameras)");
-  const camera::CameraModel& model = *rig_.camera(config_.camera_index).model;
-  if (model.width() != sensor.full_width || model.height() != sensor.full_height)
-    throw std::invalid_argument(
-        "calibration of camera '" + rig_.camera(config_.camera_index).name + "' is for " +
-        std::to_string(model.width()) + "x" + std::to_string(model.height()) +
-        " pixels but the sensor (" + sensor.model + ") is " + std::to_string(sensor.full_width) +
-        "x" + std::to_string(sensor.full_height) + " (calibrate this camera at full resolution)");
+  if (config_.camera_indices.empty() || config_.camera_indices.size() != sensors.size())
+    throw std::invalid_argument("pipeline: " + std::to_string(sensors.size()) + " sources but " +
+                                std::to_string(config_.camera_indices.size()) +
+                                " rig cameras named for them");
+  for (std::size_t i = 0; i < sensors.size(); ++i) {
+    const std::size_t cam = config_.camera_indices[i];
+    const source::SensorInfo& sensor = sensors[i];
+    if (cam >= rig_.size())
+      throw std::invalid_argument("pipeline: camera index " + std::to_string(cam) +
+                                  " is not in the rig (" + std::to_string(rig_.size()) +
+                                  " cameras)");
+    const camera::CameraModel& model = *rig_.camera(cam).model;
+    if (model.width() != sensor.full_width || model.height() != sensor.full_height)
+      throw std::invalid_argument(
+          "calibration of camera '" + rig_.camera(cam).name + "' is for " +
+          std::to_string(model.width()) + "x" + std::to_string(model.height()) +
+          " pixels but the sensor (" + sensor.model + ") is " + std::to_string(sensor.full_width) +
+          "x" + std::to_string(sensor.full_height) + " (calibrate this camera at full resolution)");
+    FrontEnd f;
+    f.camera = cam;
+    f.detector = std::make_unique<detect::FrameDifferencer>(
+        sensor.full_width, sensor.full_height, sensor.bit_depth, differencer_config(detection));
+    f.tracker = std::make_unique<decode::BeaconTracker>(chips_, tracker_config(detection));
+    fronts_.push_back(std::move(f));
+  }
   if (config_.epoch_period_ns <= 0) throw std::invalid_argument("pipeline: epoch period <= 0");
   records_.resize(kMaxRecords);
   fused_.reserve(resect::kMaxBeacons);
@@ -79,16 +91,18 @@ void Pipeline::set_filter_max_coast(double s) {
   filter_ = filter::PoseFilter(c);
 }
 
-bool Pipeline::process(const source::FrameView& frame) noexcept {
+bool Pipeline::process(const source::FrameView& frame, std::size_t source_index) noexcept {
+  if (source_index >= fronts_.size()) return false;
+  FrontEnd& fe = fronts_[source_index];
   ++stats_.frames;
-  if (have_sequence_ && frame.sequence > last_sequence_ + 1)
-    stats_.dropped_frames += frame.sequence - last_sequence_ - 1;
-  last_sequence_ = frame.sequence;
-  have_sequence_ = true;
+  if (fe.have_sequence && frame.sequence > fe.last_sequence + 1)
+    stats_.dropped_frames += frame.sequence - fe.last_sequence - 1;
+  fe.last_sequence = frame.sequence;
+  fe.have_sequence = true;
   if (epoch_end_ns_ < 0) epoch_end_ns_ = next_boundary(frame.timestamp_ns);
 
-  const auto regions = detector_.process(frame);
-  const auto observations = tracker_.update(frame, regions);
+  const auto regions = fe.detector->process(frame);
+  const auto observations = fe.tracker->update(frame, regions);
   for (const decode::Observation& o : observations) {
     ++stats_.observations;
     const int b = map_->index_of(o.id);
@@ -97,7 +111,7 @@ bool Pipeline::process(const source::FrameView& frame) noexcept {
       continue;
     }
     const double sigma = std::max(o.sigma_px, config_.pixel_sigma_floor_px);
-    const auto rb = rig_.bearing(config_.camera_index, {o.x, o.y}, sigma);
+    const auto rb = rig_.bearing(fe.camera, {o.x, o.y}, sigma);
     if (!rb) {
       ++stats_.unprojectable;
       continue;
@@ -113,7 +127,7 @@ bool Pipeline::process(const source::FrameView& frame) noexcept {
     r.origin = rb->origin_body_m;
     r.sqrt_info = rb->sqrt_info;
   }
-  if (frame.timestamp_ns < epoch_end_ns_) return false;
+  if (source_index != 0 || frame.timestamp_ns < epoch_end_ns_) return false;
   close_epoch(frame);
   // The next grid instant after this frame (a stalled source skips the empty epochs).
   epoch_end_ns_ = next_boundary(frame.timestamp_ns);

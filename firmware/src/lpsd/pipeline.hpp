@@ -26,6 +26,7 @@
 #include <cstdint>
 #include <memory>
 #include <optional>
+#include <span>
 #include <vector>
 
 #include "camera/rig.hpp"
@@ -61,7 +62,10 @@ struct PipelineConfig {
   bool motion_compensation = true;
   // Bearings are moved to t_ref only when the filter knows its velocity this well (1-sigma).
   double max_compensation_velocity_sigma_mps = 0.2;
-  std::size_t camera_index = 0;  // the rig camera the source is
+  // The rig camera each source (frame stream) is, in source order: one front end (detector,
+  // tracker) per entry. Source 0 closes the epochs; feed the others' frames of the same instant
+  // first.
+  std::vector<std::size_t> camera_indices = {0};
 };
 
 // What one epoch gave (the last closed epoch).
@@ -98,16 +102,26 @@ class Pipeline {
  public:
   static constexpr std::size_t kMaxRecords = 8192;  // bearings per epoch
 
-  // map and rig must outlive the pipeline. Throws std::invalid_argument for a bad configuration
-  // or a calibration that does not match the sensor (size).
+  // map and rig must outlive the pipeline; sensors[i] is source i's sensor. Throws
+  // std::invalid_argument for a bad configuration or a calibration that does not match its
+  // sensor (size).
+  Pipeline(const map::BeaconMap& map, const camera::Rig& rig,
+           std::span<const source::SensorInfo> sensors, const DetectionParams& detection,
+           PipelineConfig config);
   Pipeline(const map::BeaconMap& map, const camera::Rig& rig, const source::SensorInfo& sensor,
-           const DetectionParams& detection, PipelineConfig config);
+           const DetectionParams& detection, PipelineConfig config)
+      : Pipeline(map, rig, std::span<const source::SensorInfo>(&sensor, 1), detection,
+                 std::move(config)) {}
 
-  // One frame. Returns true when it closed an epoch; epoch() then holds the result.
-  bool process(const source::FrameView& frame) noexcept;
+  // One frame of source `source_index`. Returns true when it closed an epoch (only source 0's
+  // frames close epochs); epoch() then holds the result.
+  bool process(const source::FrameView& frame, std::size_t source_index = 0) noexcept;
   const EpochResult& epoch() const { return epoch_; }
   const PipelineStats& stats() const { return stats_; }
-  const decode::BeaconTracker& tracker() const { return tracker_; }
+  const decode::BeaconTracker& tracker(std::size_t source_index = 0) const {
+    return *fronts_.at(source_index).tracker;
+  }
+  std::size_t sources() const { return fronts_.size(); }
   const PipelineConfig& config() const { return config_; }
 
   // Runtime changes (between frames): a new map (the caller keeps it alive), epoch period.
@@ -133,8 +147,14 @@ class Pipeline {
   PipelineConfig config_;
   codebook::Codebook book_;
   codebook::ChipDecoder chips_;
-  detect::FrameDifferencer detector_;
-  decode::BeaconTracker tracker_;
+  struct FrontEnd {
+    std::size_t camera = 0;
+    std::unique_ptr<detect::FrameDifferencer> detector;
+    std::unique_ptr<decode::BeaconTracker> tracker;
+    std::uint64_t last_sequence = 0;
+    bool have_sequence = false;
+  };
+  std::vector<FrontEnd> fronts_;
   filter::PoseFilter filter_;
   std::vector<Record> records_;
   std::size_t record_count_ = 0;
@@ -144,8 +164,6 @@ class Pipeline {
   std::int64_t epoch_end_ns_ = -1;
   std::int64_t epoch_end_utc_ns_ = 0;
   std::int64_t utc_offset_ns_ = 0;
-  std::uint64_t last_sequence_ = 0;
-  bool have_sequence_ = false;
   EpochResult epoch_;
   PipelineStats stats_;
 };
