@@ -10,7 +10,7 @@ VENV        ?= .venv
 SYSTEM_PYTHON ?= /usr/bin/python3
 JOBS        ?= $(shell nproc)
 PY          := $(VENV)/bin/python
-PY_DIRS     := host tests/python tests/vectors scripts hardware
+PY_DIRS     := host tests/python tests/vectors scripts hardware bench
 
 # Debian 12 packages the project needs to build, test, benchmark and demo.
 APT_PACKAGES := build-essential cmake ninja-build pkg-config clang libclang-rt-dev clang-format \

@@ -17,9 +17,9 @@
 #include "beacond/clock.hpp"
 #include "beacond/config.hpp"
 #include "beacond/lateness_stats.hpp"
-#include "rt/realtime.hpp"
 #include "beacond/scheduler.hpp"
 #include "beacond/timeline.hpp"
+#include "rt/realtime.hpp"
 
 namespace {
 

@@ -15,19 +15,35 @@ rig:
       R_body_camera: [[0, 0, 1], [-1, 0, 0], [0, -1, 0]]
       t_body_camera_m: [1.0, 0.0, 2.5]
       pixel_sigma_px: 0.1
+    # The same camera looking back, 0.9 m ahead of the body origin (hardware/vehicle fore_aft):
+    # one forward camera on a 100 m grid sees only three beacons in reach for part of the pass.
+    - name: rear
+      model: pinhole
+      intrinsics: {width: 1456, height: 1088, fx: 811.6, fy: 811.6, cx: 727.5, cy: 543.5}
+      R_body_camera: [[0, 0, -1], [1, 0, 0], [0, -1, 0]]
+      t_body_camera_m: [0.9, 0.0, 2.5]
+      pixel_sigma_px: 0.1
 source:
   kind: synthetic
   scenario: ../../tests/scenarios/default.yaml
   pace: realtime
+  cameras: [front, rear]  # one simulated camera each, mounted as the rig says
 resection:
   half_space: none
   false_alarm_probability: 1.0e-3
-  min_bearing_sigma_deg: 0.0011
+  # 0.0011 under-estimated the fused bearings' error (mean chi2/dof 1.15-1.5, heavy tail);
+  # 0.003 leaves 4 inconsistent epochs in the 600 of the pass (0.002: 7).
+  min_bearing_sigma_deg: 0.003
+  # A beacon missing from an epoch (blink, SBR < 1 at 200-270 m) contributes its bearings of the
+  # last 0.2 s, motion-compensated: 3-beacon epochs 19 % -> 7 %.
+  carry_over_s: 0.2
 filter:
-  # A tractor: velocity wanders by ~0.2 m/s in a second, attitude rates by a few deg/s.
+  # A tractor on a pass: velocity wanders by ~0.2 m/s in a second, attitude rates by a few deg/s.
+  # The library defaults (0.5 / 0.05) let fix noise into velocity and rate (predicted sigmas
+  # 0.26 m/s, 0.08 rad/s), which the motion compensation then applies to 0.2 s old bearings.
   accel_psd_horizontal: 0.05
   accel_psd_vertical: 0.01
-  angular_accel_psd: 0.01
+  angular_accel_psd: 0.005
   max_coast_s: 0.5
 output:
   profile: gpsd

@@ -11,6 +11,8 @@ from nmea_rules import agio_check, split
 
 PROFILES = ["gpsd", "agopengps", "all"]
 STATES = ["validated", "degraded", "coasting", "none"]
+
+
 def epoch(lps_bin, *args: str) -> str:
     out = subprocess.run(
         [str(lps_bin("lps-nmea-sample")), *args], capture_output=True, check=True, timeout=10

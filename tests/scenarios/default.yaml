@@ -2,8 +2,9 @@
 # beacons, 300 m x 200 m), the default vehicle camera of hardware/vehicle/cameras.yaml: Sony
 # IMX296 (1456x1088, 3.45 um, global shutter, 10 bit) behind a 2.8 mm f/2 M12 lens (83.7 deg
 # horizontal field of view) with a 10 nm 455 nm bandpass filter, windowed to a 1456x96 band on
-# the horizon at 300 fps (60 fps full frame). The pass at 12 km/h keeps at least four beacons
-# in view. lpsd's firmware/config/default.yaml runs it; see docs/scenarios.md.
+# the horizon at 300 fps (60 fps full frame). The pass at 12 km/h (x 0 -> 200 m along y = 80 m,
+# inside the field) keeps at least four beacons within 230 m of the front or the rear camera of
+# lpsd's firmware/config/default.yaml rig (the same camera looking back); see docs/scenarios.md.
 name: default
 seed: 1
 frames: 300
@@ -50,5 +51,5 @@ vehicle:
   T_body_camera: {position_m: [1.0, 0, 2.5], rpy_deg: [0, 0, 0]}
   trajectory:
     waypoints:
-      - {t_s: 0, position_m: [-60, 70, 0], rpy_deg: [0, 0, 0]}
-      - {t_s: 60, position_m: [140, 70, 0], rpy_deg: [0, 0, 0]}
+      - {t_s: 0, position_m: [0, 80, 0], rpy_deg: [0, 0, 0]}
+      - {t_s: 60, position_m: [200, 80, 0], rpy_deg: [0, 0, 0]}

@@ -5,9 +5,9 @@
 #include <sstream>
 
 #include "beacond/control.hpp"
-#include "rt/realtime.hpp"
 #include "beacond/scheduler.hpp"
 #include "codebook/chip_decoder.hpp"
+#include "rt/realtime.hpp"
 
 namespace lps::beacond {
 namespace {

@@ -213,7 +213,15 @@ UpdateResult PoseFilter::update(const PoseMeasurement& m) noexcept {
   if (m.t_ns < last_fix_t_ns_) return UpdateResult::kInvalid;
   if (m.t_ns - state_.t_ns > max_coast_ns_ ||
       consecutive_rejections_ >= config_.reinit_after_rejections) {
+    // Keep the last velocity and rate as the new state's (uncertain: the init sigmas) mean: a
+    // vehicle's motion changes little over a dropout, and the motion compensation of the
+    // next epochs uses it (zero would bias every fix along track by v x half an epoch).
+    const Vec3 v = state_.velocity_world_mps, w = state_.angular_rate_body_rps;
     initialize(m);
+    if (config_.keep_motion_on_reinit) {
+      state_.velocity_world_mps = v;
+      state_.angular_rate_body_rps = w;
+    }
     return UpdateResult::kReinitialized;
   }
 
@@ -260,6 +268,16 @@ UpdateResult PoseFilter::update(const PoseMeasurement& m) noexcept {
   state_ = s;
   consecutive_rejections_ = 0;
   return UpdateResult::kAccepted;
+}
+
+std::optional<FilterState> PoseFilter::extrapolate(std::int64_t t_ns) const noexcept {
+  if (!initialized_ || t_ns < state_.t_ns) return std::nullopt;
+  FilterState s = state_;
+  propagate(config_, seconds(t_ns - s.t_ns), &s);
+  s.t_ns = t_ns;
+  s.age_s = seconds(t_ns - state_.t_ns);
+  s.coasting = true;
+  return s;
 }
 
 std::optional<FilterState> PoseFilter::predict(std::int64_t t_ns) const noexcept {

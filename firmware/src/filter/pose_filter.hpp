@@ -48,6 +48,8 @@ struct FilterConfig {
   int reinit_after_rejections = 5;  // this many consecutive gated fixes: re-initialise from next
   double init_velocity_sigma_mps = 3.0;  // prior 1-sigma of each velocity axis at initialisation
   double init_rate_sigma_rps = 0.5;      // prior 1-sigma of each angular-rate axis
+  bool keep_motion_on_reinit =
+      false;  // a re-initialisation keeps the last velocity and rate (mean)
   // Throws std::invalid_argument naming the field, its value and the valid range.
   void validate() const;
 };
@@ -93,6 +95,8 @@ class PoseFilter {
   // The state predicted to t_ns (>= the last accepted update's time); nullopt when not
   // initialised, when t_ns is before the last accepted update, or when it is more than
   // max_coast_s after it.
+  // predict() without the max_coast_s limit: only for motion compensation, never an output.
+  std::optional<FilterState> extrapolate(std::int64_t t_ns) const noexcept;
   std::optional<FilterState> predict(std::int64_t t_ns) const noexcept;
 
   bool initialized() const { return initialized_; }

@@ -23,11 +23,10 @@ std::string resolve(const std::string& base_dir, const std::string& p) {
 }
 
 void parse_source(const Reader& r, const YAML::Node& n, const std::string& base, SourceConfig* s) {
-  r.check_map(
-      n, "source",
-      {"kind", "scenario", "replay", "pace", "camera", "mode", "bit_depth", "exposure_us",
-       "analogue_gain", "frame_rate_hz", "sensor_subdev", "shutter", "line_time_ns", "window",
-               "cameras"});
+  r.check_map(n, "source",
+              {"kind", "scenario", "replay", "pace", "camera", "mode", "bit_depth", "exposure_us",
+               "analogue_gain", "frame_rate_hz", "sensor_subdev", "shutter", "line_time_ns",
+               "window", "cameras"});
   if (!n["kind"]) r.fail(n, "source.kind", "required", "synthetic, replay or libcamera");
   const std::string kind = r.choice(n["kind"], "source.kind", {"synthetic", "replay", "libcamera"});
   s->kind = kind == "synthetic" ? SourceKind::kSynthetic
@@ -245,7 +244,7 @@ LpsdConfig parse_config(const std::string& yaml_text, const std::string& source,
   if (const YAML::Node s = root["resection"]) {
     r.check_map(s, "resection",
                 {"false_alarm_probability", "missed_detection_probability", "half_space",
-                 "exclusion", "min_bearing_sigma_deg", "motion_compensation"});
+                 "exclusion", "min_bearing_sigma_deg", "motion_compensation", "carry_over_s"});
     if (s["false_alarm_probability"])
       c.estimator.false_alarm_probability =
           r.number(s["false_alarm_probability"], "resection.false_alarm_probability", 1e-9, 0.5);
@@ -266,6 +265,8 @@ LpsdConfig parse_config(const std::string& yaml_text, const std::string& source,
           r.number(s["min_bearing_sigma_deg"], "resection.min_bearing_sigma_deg", 1e-6, 10);
     if (s["motion_compensation"])
       c.motion_compensation = r.boolean(s["motion_compensation"], "resection.motion_compensation");
+    if (s["carry_over_s"])
+      c.carry_over_s = r.number(s["carry_over_s"], "resection.carry_over_s", 0, 1);
   } else {
     c.estimator.half_space = resect::HalfSpace::kNone;
   }

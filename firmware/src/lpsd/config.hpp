@@ -77,6 +77,7 @@ struct LpsdConfig {
   resect::EstimatorOptions estimator;
   double min_bearing_sigma_deg = 0.0011;
   bool motion_compensation = true;
+  double carry_over_s = 0;  // a beacon missing from an epoch: its bearings this recent are reused
   filter::FilterConfig filter;
   nmea::OutputConfig output;
   std::string output_profile = "gpsd";  // gpsd | agopengps | custom

@@ -252,9 +252,11 @@ Daemon::Daemon(const DaemonOptions& options) : options_(options) {
   pc.epoch_period_ns = static_cast<std::int64_t>(std::llround(1e9 / config_.rate_hz));
   pc.estimator = config_.estimator;
   pc.filter = config_.filter;
+  pc.filter.keep_motion_on_reinit = true;  // lpsd compensates motion with it (docs: pose filter)
   pc.min_bearing_sigma_rad = config_.min_bearing_sigma_deg * M_PI / 180.0;
   pc.motion_compensation = config_.motion_compensation;
   pc.camera_indices = camera_indices_;
+  pc.carry_over_ns = static_cast<std::int64_t>(std::llround(config_.carry_over_s * 1e9));
   try {
     pipeline_ = std::make_unique<Pipeline>(*map_, *rig_, sensors, det, pc);
   } catch (const std::invalid_argument& e) {
@@ -692,7 +694,7 @@ RunSummary Daemon::run(const std::atomic<bool>& stop) {
   std::uint64_t errors = 0;
   while (!stop.load(std::memory_order_relaxed)) {
     std::int64_t now = mono_ns();
-    if (now >= end_ns) break;
+    if (realtime_ && now >= end_ns) break;
     service_link(now);
     const std::int64_t c0 = clock_ns(CLOCK_THREAD_CPUTIME_ID);
     const source::NextStatus st = source0->next(std::chrono::milliseconds(20), &view);
@@ -721,6 +723,12 @@ RunSummary Daemon::run(const std::atomic<bool>& stop) {
       const std::int64_t release = view.timestamp_ns + source_offset_ns_ + view.exposure_ns +
                                    static_cast<std::int64_t>(view.height * readout_line_ns_);
       if (release > now) sleep_until(std::min(release, end_ns));
+    }
+    // Paced asap, --duration is sensor time (reproducible runs).
+    if (!realtime_ && options_.duration_s >= 0) {
+      if (first_ts_ns_ < 0) first_ts_ns_ = view.timestamp_ns;
+      if (view.timestamp_ns - first_ts_ns_ >= static_cast<std::int64_t>(options_.duration_s * 1e9))
+        break;
     }
     ++summary_.frames;
     // The other cameras' frames of this instant first: source 0's frame closes the epoch.
@@ -773,6 +781,12 @@ std::string Daemon::summary_json(const RunSummary& s) const {
   j["no_fix"] = s.no_fix;
   j["gated"] = pipeline_->stats().gated;
   j["unknown_ids"] = pipeline_->stats().unknown_ids;
+  nlohmann::json rs = nlohmann::json::object();
+  for (std::size_t i = 0; i < 16; ++i)
+    if (pipeline_->stats().resection_status[i] > 0)
+      rs[std::string(resect::to_string(static_cast<resect::Status>(i)))] =
+          pipeline_->stats().resection_status[i];
+  j["resection"] = rs;
   j["sched"] = fifo_ ? "fifo" : "normal";
   j["pipeline_cpu_us_per_frame"] = s.pipeline_cpu_us_per_frame;
   j["source_cpu_us_per_frame"] = s.source_cpu_us_per_frame;

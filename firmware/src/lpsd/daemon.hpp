@@ -115,6 +115,7 @@ class Daemon : private protocol::MaintenanceBackend {
   std::int64_t source_offset_ns_ = 0;  // source time + offset = CLOCK_MONOTONIC
   bool offset_known_ = false;
   bool realtime_ = true;
+  std::int64_t first_ts_ns_ = -1;
   double readout_line_ns_ = 0;  // simulated sources: the release time's row term
   std::int64_t start_ns_ = 0;
   std::int64_t last_write_ns_ = 0;

@@ -72,6 +72,8 @@ Pipeline::Pipeline(const map::BeaconMap& map, const camera::Rig& rig,
   }
   if (config_.epoch_period_ns <= 0) throw std::invalid_argument("pipeline: epoch period <= 0");
   records_.resize(kMaxRecords);
+  comp_.resize(kMaxRecords);
+  has_new_.assign(map_->beacons().size(), 0);
   fused_.reserve(resect::kMaxBeacons);
   per_beacon_first_.assign(map_->beacons().size(), -1);
 }
@@ -80,6 +82,7 @@ void Pipeline::set_map(const map::BeaconMap& map) {
   map_ = &map;
   record_count_ = 0;  // bearings of the old map's beacons are not this map's
   per_beacon_first_.assign(map_->beacons().size(), -1);
+  has_new_.assign(map_->beacons().size(), 0);
   filter_.reset();
 }
 
@@ -126,6 +129,7 @@ bool Pipeline::process(const source::FrameView& frame, std::size_t source_index)
     r.bearing = rb->bearing_body;
     r.origin = rb->origin_body_m;
     r.sqrt_info = rb->sqrt_info;
+    r.epoch = stats_.epochs;
   }
   if (source_index != 0 || frame.timestamp_ns < epoch_end_ns_) return false;
   close_epoch(frame);
@@ -153,19 +157,19 @@ void Pipeline::close_epoch(const source::FrameView& frame) noexcept {
 
   std::optional<filter::FilterState> predicted =
       filter_.initialized() ? filter_.predict(e.t_ref_ns) : std::nullopt;
-  // Compensation needs a velocity worth using: right after (re-)initialisation the filter has
-  // none, and the epoch's bearings are then taken at their mean time instead of moved to t_ref.
-  const bool compensate =
-      config_.motion_compensation && predicted &&
-      predicted->covariance.block<3, 3>(3, 3).diagonal().maxCoeff() <
-          config_.max_compensation_velocity_sigma_mps * config_.max_compensation_velocity_sigma_mps;
-  std::int64_t mean_t_ns = e.t_ref_ns;
-  if (record_count_ > 0) {
-    double sum = 0;
-    for (std::size_t i = 0; i < record_count_; ++i)
-      sum += static_cast<double>(records_[i].t_ns - e.t_ref_ns);
-    mean_t_ns = e.t_ref_ns + static_cast<std::int64_t>(sum / static_cast<double>(record_count_));
-  }
+  // The motion compensation may use a stale state (past max_coast_s): its velocity and rate,
+  // not its position, matter, and they are better than none.
+  const std::optional<filter::FilterState> motion =
+      predicted
+          ? predicted
+          : (config_.stale_motion_compensation ? filter_.extrapolate(e.t_ref_ns) : std::nullopt);
+  // Motion is known once the filter's velocity is (after its first fixes): before, bearings are
+  // not compensated and the fix is stamped at their mean time instead of t_ref.
+  const bool motion_known = motion && motion->covariance.block<3, 3>(3, 3).diagonal().maxCoeff() <
+                                          config_.max_velocity_sigma_for_compensation_mps *
+                                              config_.max_velocity_sigma_for_compensation_mps;
+  double sum_t_s = 0;
+  int n_t = 0;
 
   // Fuse each beacon's bearings at t_ref.
   fused_.clear();
@@ -181,18 +185,30 @@ void Pipeline::close_epoch(const source::FrameView& frame) noexcept {
   std::array<int, resect::kMaxBeacons> acc_beacon{};
   int n_acc = 0;
   // Pass 1: compensate each record (in place) and find its accumulator.
+  const std::uint64_t this_epoch = stats_.epochs - 1;
+  std::fill(has_new_.begin(), has_new_.end(), 0);
+  for (std::size_t i = 0; i < record_count_; ++i)
+    if (records_[i].epoch == this_epoch) has_new_[static_cast<std::size_t>(records_[i].beacon)] = 1;
+  std::size_t comp_count = 0;
   for (std::size_t i = 0; i < record_count_; ++i) {
-    Record& r = records_[i];
-    if (compensate) {
+    const Record& raw = records_[i];
+    // A carried bearing only stands in for a beacon this epoch did not see.
+    if (raw.epoch != this_epoch && has_new_[static_cast<std::size_t>(raw.beacon)]) continue;
+    Record& r = comp_[comp_count++];
+    r = raw;
+    sum_t_s += 1e-9 * static_cast<double>(r.t_ns - e.t_ref_ns);
+    ++n_t;
+    if (config_.motion_compensation && motion_known) {
       const double dt = 1e-9 * static_cast<double>(r.t_ns - e.t_ref_ns);
-      const resect::Mat3 E = exp_so3(predicted->angular_rate_body_rps * dt);
+      const resect::Mat3 E = exp_so3(motion->angular_rate_body_rps * dt);
       const resect::Vec3& b = map_->beacons()[static_cast<std::size_t>(r.beacon)].position_m;
-      const resect::Vec3 cam_world =
-          predicted->pose.position_m + predicted->pose.R_world_body * r.origin;
+      // The camera where the bearing was taken (the range at t, not at t_ref).
+      const resect::Vec3 cam_world = motion->pose.position_m + motion->velocity_world_mps * dt +
+                                     motion->pose.R_world_body * r.origin;
       const double range = (b - cam_world).norm();
       const resect::Vec3 q =
           E * (r.origin + range * r.bearing) +
-          predicted->pose.R_world_body.transpose() * (predicted->velocity_world_mps * dt);
+          motion->pose.R_world_body.transpose() * (motion->velocity_world_mps * dt);
       const resect::Vec3 u = (q - r.origin).normalized();
       // The error's tangent coordinates move with the bearing: e' = B(u') E B(u)^T e.
       const resect::Mat2 M =
@@ -213,8 +229,8 @@ void Pipeline::close_epoch(const source::FrameView& frame) noexcept {
     ++a.n;
   }
   // Pass 2: information-weighted mean in the tangent plane of each beacon's plain mean.
-  for (std::size_t i = 0; i < record_count_; ++i) {
-    const Record& r = records_[i];
+  for (std::size_t i = 0; i < comp_count; ++i) {
+    const Record& r = comp_[i];
     const int slot = per_beacon_first_[static_cast<std::size_t>(r.beacon)];
     if (slot < 0) continue;
     Acc& a = acc[static_cast<std::size_t>(slot)];
@@ -242,7 +258,13 @@ void Pipeline::close_epoch(const source::FrameView& frame) noexcept {
     o.bearing_body = (mean + B.transpose() * delta).normalized();
     o.origin_body_m = a.origin / a.n;
     // Floor the fused sigma: cap the information's eigenvalues at 1 / floor^2.
-    const double cap = 1.0 / (config_.min_bearing_sigma_rad * config_.min_bearing_sigma_rad);
+    // Uncompensated (motion not yet known): the vehicle's unknown motion within the epoch smears
+    // the bearings; the cold-start floor covers it.
+    const double floor_rad =
+        config_.motion_compensation && !motion_known
+            ? std::max(config_.min_bearing_sigma_rad, config_.cold_start_sigma_rad)
+            : config_.min_bearing_sigma_rad;
+    const double cap = 1.0 / (floor_rad * floor_rad);
     Eigen::SelfAdjointEigenSolver<resect::Mat2> es(info);
     resect::Vec2 ev = es.eigenvalues().cwiseMin(cap).cwiseMax(1e-6);
     const resect::Mat2 info_c = es.eigenvectors() * ev.asDiagonal() * es.eigenvectors().transpose();
@@ -254,7 +276,12 @@ void Pipeline::close_epoch(const source::FrameView& frame) noexcept {
     fused_.push_back(o);
   }
   e.beacons_seen = static_cast<int>(fused_.size());
-  record_count_ = 0;
+  // Keep the bearings recent enough to be carried into the next epoch.
+  std::size_t kept = 0;
+  if (config_.carry_over_ns > 0)
+    for (std::size_t i = 0; i < record_count_; ++i)
+      if (records_[i].t_ns > e.t_ref_ns - config_.carry_over_ns) records_[kept++] = records_[i];
+  record_count_ = kept;
 
   bool validated_fix = false, degraded_fix = false;
   if (fused_.size() >= 3) {
@@ -262,6 +289,7 @@ void Pipeline::close_epoch(const source::FrameView& frame) noexcept {
     if (predicted) opts.prior_position_m = predicted->pose.position_m;
     const resect::Estimate est = resect::estimate_pose(fused_, opts);
     e.resection = est.status;
+    ++stats_.resection_status[static_cast<std::size_t>(est.status) & 15u];
     if (est.status == resect::Status::kOk) {
       ++stats_.fixes;
       e.beacons_used = static_cast<int>(est.used.size());
@@ -271,7 +299,9 @@ void Pipeline::close_epoch(const source::FrameView& frame) noexcept {
       e.dof = est.dof;
       e.rpy_sigma_rad = est.rpy_sigma_rad;
       filter::PoseMeasurement m;
-      m.t_ns = compensate ? e.t_ref_ns : mean_t_ns;
+      m.t_ns = e.t_ref_ns;
+      if (config_.motion_compensation && !motion_known && n_t > 0)
+        m.t_ns = e.t_ref_ns + std::llround(1e9 * sum_t_s / n_t);
       m.pose = est.pose;
       m.covariance = est.covariance;
       e.updated = true;
@@ -281,11 +311,11 @@ void Pipeline::close_epoch(const source::FrameView& frame) noexcept {
                             e.update == filter::UpdateResult::kReinitialized;
       if (e.update == filter::UpdateResult::kGated) ++stats_.gated;
       if (accepted) {
-        // Validated: redundancy, no exclusion, and a converged filter whose motion moved the
-        // bearings to t_ref (a first fix after (re-)initialisation is only degraded).
-        const bool redundant = est.dof > 0 && est.excluded.empty() && !est.ambiguous;
-        const bool converged = compensate && e.update == filter::UpdateResult::kAccepted;
-        validated_fix = redundant && converged;
+        // Validated: redundancy, no exclusion, motion known (bearings moved to t_ref) and a
+        // fix the running filter accepted (a first fix after (re-)initialisation is degraded).
+        const bool redundant = est.dof > 0 && est.excluded.empty() && !est.ambiguous &&
+                               (motion_known || !config_.motion_compensation);
+        validated_fix = redundant && e.update == filter::UpdateResult::kAccepted;
         degraded_fix = !validated_fix;
       }
     }

@@ -12,14 +12,17 @@
 // point in the body frame at t_ref is E (o + r u) + R^T v dt, E = exp([omega] dt), r the predicted
 // range — then the bearings of one beacon are fused in its tangent plane (information-weighted;
 // information adds) into one observation, floored at min_bearing_sigma_rad so that compensation
-// errors never make a fix look better than it is. resect::estimate_pose solves the epoch
-// (chi-square detection, exclusion with >= 5 beacons, the filter's prediction as the prior that
-// decides a 3-beacon ambiguity); a solved fix updates filter::PoseFilter, whose state at t_ref is
-// the epoch's output. Integrity of the output: validated (a fix with redundancy that passed the
-// test and the filter's gate), degraded (no redundancy, or after an exclusion), coasting (no
-// accepted fix this epoch; the filter's prediction within its max_coast_s), no fix (otherwise:
-// nothing is output but the state). Allocation: all storage is sized at construction; process()
-// never allocates.
+// errors never make a fix look better than it is. A beacon with no bearing in an epoch is
+// represented by its bearings of the last carry_over_ns (compensated the same way). Until the
+// filter knows the velocity (sigma < 1 m/s) bearings are not compensated: the fix is stamped at
+// their mean time, floored at cold_start_sigma_rad and never validated. resect::estimate_pose
+// solves the epoch (chi-square detection, exclusion with >= 5 beacons, the filter's prediction as
+// the prior that decides a 3-beacon ambiguity); a solved fix updates filter::PoseFilter, whose
+// state at t_ref is the epoch's output. Integrity of the output: validated (a fix with redundancy
+// that passed the test and the filter's gate), degraded (no redundancy, or after an exclusion),
+// coasting (no accepted fix this epoch; the filter's prediction within its max_coast_s), no fix
+// (otherwise: nothing is output but the state). Allocation: all storage is sized at construction;
+// process() never allocates.
 #pragma once
 
 #include <array>
@@ -60,8 +63,12 @@ struct PipelineConfig {
   double min_bearing_sigma_rad = 2e-5;  // floor of a fused bearing's sigma (0.0011 deg)
   double pixel_sigma_floor_px = 0.02;   // floor of one centroid's sigma
   bool motion_compensation = true;
-  // Bearings are moved to t_ref only when the filter knows its velocity this well (1-sigma).
-  double max_compensation_velocity_sigma_mps = 0.2;
+  // A beacon with no bearing in an epoch: its bearings of the previous epochs not older than
+  // this (before t_ref) are compensated to t_ref and used instead (0: off).
+  std::int64_t carry_over_ns = 0;
+  bool stale_motion_compensation = true;  // past max_coast_s: compensate with the last motion
+  double max_velocity_sigma_for_compensation_mps = 1.0;
+  double cold_start_sigma_rad = 3.5e-4;  // fused-bearing floor while motion is unknown (0.02 deg)
   // The rig camera each source (frame stream) is, in source order: one front end (detector,
   // tracker) per entry. Source 0 closes the epochs; feed the others' frames of the same instant
   // first.
@@ -96,6 +103,7 @@ struct PipelineStats {
   std::uint64_t overflow = 0;  // bearings beyond the epoch buffer
   std::uint64_t epochs = 0, fixes = 0, validated = 0, degraded = 0, coasting = 0, no_fix = 0;
   std::uint64_t gated = 0;
+  std::array<std::uint64_t, 16> resection_status{};  // epochs by resect::Status (index)
 };
 
 class Pipeline {
@@ -139,6 +147,7 @@ class Pipeline {
     resect::Vec3 bearing = resect::Vec3::UnitX();
     resect::Vec3 origin = resect::Vec3::Zero();
     resect::Mat2 sqrt_info = resect::Mat2::Identity();
+    std::uint64_t epoch = 0;  // the epoch it was collected in
   };
   void close_epoch(const source::FrameView& frame) noexcept;
 
@@ -157,6 +166,8 @@ class Pipeline {
   std::vector<FrontEnd> fronts_;
   filter::PoseFilter filter_;
   std::vector<Record> records_;
+  std::vector<Record> comp_;   // scratch: records compensated to t_ref
+  std::vector<char> has_new_;  // scratch: per beacon, a bearing of this epoch
   std::size_t record_count_ = 0;
   std::vector<resect::Observation> fused_;
   std::vector<int> per_beacon_first_;  // scratch: first record index per beacon

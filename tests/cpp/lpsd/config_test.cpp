@@ -4,6 +4,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "lpsd/config.hpp"
 
@@ -40,7 +41,8 @@ TEST(LpsdConfig, TheShippedDefaultLoads) {
   EXPECT_EQ(c.source.kind, lps::lpsd::SourceKind::kSynthetic);
   EXPECT_NE(c.source.scenario.find("tests/scenarios/default.yaml"), std::string::npos);
   EXPECT_NE(c.map_file.find("firmware/config/default_map.yaml"), std::string::npos);
-  ASSERT_EQ(c.rig.cameras.size(), 1u);
+  ASSERT_EQ(c.rig.cameras.size(), 2u);  // front and rear (hardware/vehicle fore_aft)
+  EXPECT_EQ(c.source.cameras, (std::vector<std::string>{"front", "rear"}));
   EXPECT_DOUBLE_EQ(c.rate_hz, 10.0);
   EXPECT_EQ(c.output.talker, "GN");
   EXPECT_TRUE(c.output.rmc && c.output.vtg && c.output.hdt && c.output.gga && c.output.plps);

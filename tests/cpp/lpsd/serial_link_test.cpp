@@ -94,7 +94,8 @@ TEST(SerialLink, NobodyReadingNeverBlocksAndALateClientSeesFreshEpochs) {
   const std::string fresh = "$GNGGA,fresh*00\r\n";
   ASSERT_EQ(l.write_all(fresh, 50'000'000), WriteStatus::kOk);
   const std::string got = read_for(c, 1 << 20, 200);
-  EXPECT_LE(got.size(), 3072u + fresh.size()) << "more than one queue of stale output";
+  // Bounded: what the tty layer holds (its 4 KiB line buffer and the flip buffer), not 60 kB.
+  EXPECT_LE(got.size(), 8192u + fresh.size()) << "stale output was not discarded";
   EXPECT_EQ(got.substr(got.size() - fresh.size()), fresh);
   ::close(c);
 }
