@@ -129,7 +129,7 @@ def main() -> int:
         summary = json.loads(err.split("lpsd: summary ", 1)[1].splitlines()[0])
         frame = LocalFrame(GeodeticPoint(52.0, 5.0, 45.0))  # firmware/config/default_map.yaml
         acc = compare(nmea, truth, frame)
-    fps = summary["frames"] / args.seconds
+    fps = summary["frames"] / args.seconds  # frames of every camera
     late = [s for s in samples if s[0] >= 5.0] or samples
     cpu = (late[-1][1] - late[0][1]) / max(late[-1][0] - late[0][0], 1e-9) if len(late) > 1 else 0
     rss0, rss1 = late[0][2], late[-1][2]
@@ -143,8 +143,19 @@ def main() -> int:
         ("heading RMS, validated", f"{acc['validated_heading_rms_deg']:.4f} deg", "<= 0.1 deg"),
         ("latency p50", f"{summary.get('latency_p50_ms', math.nan):.2f} ms", ""),
         ("latency p99", f"{summary.get('latency_p99_ms', math.nan):.2f} ms", "<= 20 ms"),
+        (
+            "  frames the simulator delivered > 5 ms late",
+            f"{summary.get('source_late_frames', 0)}",
+            "",
+        ),
+        (
+            "processing p50 (frame ready -> written)",
+            f"{summary.get('processing_p50_ms', math.nan):.2f} ms",
+            "",
+        ),
+        ("processing p99", f"{summary.get('processing_p99_ms', math.nan):.2f} ms", "<= 20 ms"),
         ("CPU, whole process (renders too)", f"{100 * cpu:.1f} % of a core", ""),
-        ("CPU, pipeline alone", f"{100 * pipe_share:.1f} % of a core", "<= 25 %"),
+        ("CPU, pipeline alone (both cameras)", f"{100 * pipe_share:.1f} % of a core", "<= 25 %"),
         (
             "RSS after 5 s / at the end",
             f"{rss0 / 2**20:.1f} / {rss1 / 2**20:.1f} MB",

@@ -422,11 +422,15 @@ protocol::Reason Daemon::set_parameter(std::string_view name, std::string_view v
 }
 
 void Daemon::latency_percentiles(double* p50, double* p99, double* max) const {
+  percentiles(latency_ns_, p50, p99, max);
+}
+
+void Daemon::percentiles(const std::array<std::int64_t, kLatencies>& ring, double* p50, double* p99,
+                         double* max) const {
   const std::size_t n = latency_count_;
   *p50 = *p99 = *max = 0;
   if (n == 0) return;
-  std::copy(latency_ns_.begin(), latency_ns_.begin() + static_cast<std::ptrdiff_t>(n),
-            latency_scratch_.begin());
+  std::copy(ring.begin(), ring.begin() + static_cast<std::ptrdiff_t>(n), latency_scratch_.begin());
   auto* b = latency_scratch_.data();
   std::sort(b, b + n);
   *p50 = 1e-6 * static_cast<double>(b[(n - 1) / 2]);
@@ -649,6 +653,7 @@ void Daemon::write_epoch(std::int64_t frame_timestamp_ns) {
   }
   ++summary_.written;
   if (realtime_ && frame_timestamp_ns > 0) {
+    processing_ns_[latency_head_] = t - frame_available_ns_;
     latency_ns_[latency_head_] = t - (frame_timestamp_ns + source_offset_ns_);
     latency_head_ = (latency_head_ + 1) % kLatencies;
     latency_count_ = std::min(latency_count_ + 1, kLatencies);
@@ -718,11 +723,17 @@ RunSummary Daemon::run(const std::atomic<bool>& stop) {
       utc_offset_ns_ = source_offset_ns_ + realtime_offset_ns();
       pipeline_->set_utc_offset(utc_offset_ns_);
     }
+    frame_available_ns_ = now;
     if (realtime_ && config_.source.kind != SourceKind::kLibcamera) {
       // Released when its readout would end (absolute deadline).
       const std::int64_t release = view.timestamp_ns + source_offset_ns_ + view.exposure_ns +
                                    static_cast<std::int64_t>(view.height * readout_line_ns_);
-      if (release > now) sleep_until(std::min(release, end_ns));
+      if (release > now) {
+        sleep_until(std::min(release, end_ns));
+        frame_available_ns_ = release;
+      } else if (now - release > 5'000'000) {
+        ++source_late_frames_;  // the simulator (or replay) delivered it late: not lpsd's time
+      }
     }
     // Paced asap, --duration is sensor time (reproducible runs).
     if (!realtime_ && options_.duration_s >= 0) {
@@ -790,7 +801,12 @@ std::string Daemon::summary_json(const RunSummary& s) const {
   j["sched"] = fifo_ ? "fifo" : "normal";
   j["pipeline_cpu_us_per_frame"] = s.pipeline_cpu_us_per_frame;
   j["source_cpu_us_per_frame"] = s.source_cpu_us_per_frame;
+  j["source_late_frames"] = source_late_frames_;
   if (s.latency_measured) {
+    double p50 = 0, p99 = 0, mx = 0;
+    percentiles(processing_ns_, &p50, &p99, &mx);
+    j["processing_p50_ms"] = p50;
+    j["processing_p99_ms"] = p99;
     j["latency_p50_ms"] = s.latency_p50_ms;
     j["latency_p99_ms"] = s.latency_p99_ms;
     j["latency_max_ms"] = s.latency_max_ms;

@@ -88,6 +88,8 @@ class Daemon : private protocol::MaintenanceBackend {
   void service_link(std::int64_t now_ns);
   bool apply_output(const nmea::OutputConfig& out, double rate_hz);
   void latency_percentiles(double* p50, double* p99, double* max) const;
+  void percentiles(const std::array<std::int64_t, 4096>& ring, double* p50, double* p99,
+                   double* max) const;
 
   DaemonOptions options_;
   LpsdConfig config_;
@@ -121,7 +123,10 @@ class Daemon : private protocol::MaintenanceBackend {
   std::int64_t last_write_ns_ = 0;
   std::int64_t last_frame_ns_ = 0;
   static constexpr std::size_t kLatencies = 4096;
-  std::array<std::int64_t, kLatencies> latency_ns_{};
+  std::array<std::int64_t, kLatencies> latency_ns_{};     // write() - sensor timestamp
+  std::array<std::int64_t, kLatencies> processing_ns_{};  // write() - frame available
+  std::int64_t frame_available_ns_ = 0;
+  std::uint64_t source_late_frames_ = 0;
   mutable std::array<std::int64_t, kLatencies> latency_scratch_{};
   std::size_t latency_count_ = 0, latency_head_ = 0;
   RunSummary summary_;
