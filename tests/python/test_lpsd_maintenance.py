@@ -295,3 +295,23 @@ def test_the_unlock_code_from_the_config(lps_bin, tmp_path):
             assert device.unlock(dev, "s3cret") > 0
     finally:
         unit.stop()
+
+
+def test_a_firmware_that_fails_its_self_test_is_rolled_back(lpsd):
+    """lpsd starts an uploaded binary with --self-test; one that fails is rolled back to the
+    previous binary, or removed when there was none, and STATUS says so."""
+    good = b"#!/bin/sh\n# stands in for a new lpsd that starts\nexit 0\n"
+    bad = b"#!/bin/sh\n# a new lpsd that does not start\nexit 1\n"
+    current = lpsd.store / "lpsd"
+    with lpsd.open() as dev:
+        device.unlock(dev)
+        device.upload(dev, "firmware", bad, timeout=15)
+        assert device.status(dev)["firmware"] == "rolled_back"
+        assert not current.exists(), "a first firmware that failed its self-test was kept"
+        device.upload(dev, "firmware", good, timeout=15)
+        assert device.status(dev)["firmware"] == "staged"
+        assert current.read_bytes() == good
+        assert current.stat().st_mode & 0o111, "the new binary is not executable"
+        device.upload(dev, "firmware", bad, timeout=15)
+        assert device.status(dev)["firmware"] == "rolled_back"
+        assert current.read_bytes() == good, "the failing binary replaced the good one"
