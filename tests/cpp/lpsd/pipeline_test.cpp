@@ -26,7 +26,14 @@ struct PipelineRun {
   long allocations_in_process = 0;
 };
 
-PipelineRun run_default(double seconds, bool break_map) {
+struct RunOptions {
+  bool break_map = false;        // beacon 5 surveyed 1 m off
+  bool rolling_shutter = false;  // the sensor read row by row (15 us a row)
+  bool compensate = true;        // lpsd's motion compensation
+};
+
+PipelineRun run_default(double seconds, RunOptions opt) {
+  const bool break_map = opt.break_map;
   const std::string root = LPS_SOURCE_DIR;
   const lpsd::LpsdConfig cfg = lpsd::load_config(root + "/firmware/config/default.yaml");
   map::BeaconMap beacons = map::load_beacon_map(cfg.map_file);
@@ -40,6 +47,7 @@ PipelineRun run_default(double seconds, bool break_map) {
   const camera::Rig rig = camera::build_rig(cfg.rig);
   sim::Scenario s = sim::load_scenario(cfg.source.scenario);
   s.frames = static_cast<std::int64_t>(seconds * s.sensor.frame_rate_hz);
+  s.sensor.rolling_shutter = opt.rolling_shutter;
   sim::SyntheticCamera cam(s);
   const sim::TrajectoryModel truth(s.vehicle, s.scene.vibration, s.seed);
   lpsd::DetectionParams det;
@@ -53,6 +61,9 @@ PipelineRun run_default(double seconds, bool break_map) {
   pc.estimator = cfg.estimator;
   pc.filter = cfg.filter;
   pc.min_bearing_sigma_rad = cfg.min_bearing_sigma_deg * M_PI / 180;
+  pc.motion_compensation = opt.compensate;
+  pc.carry_over_ns = static_cast<std::int64_t>(cfg.carry_over_s * 1e9);
+  pc.filter.keep_motion_on_reinit = true;
   lpsd::Pipeline p(beacons, rig, cam.sensor(), det, pc);
 
   PipelineRun r;
@@ -101,7 +112,7 @@ PipelineRun run_default(double seconds, bool break_map) {
 }
 
 TEST(Pipeline, DefaultScenarioGivesValidatedCentimetreFixes) {
-  const PipelineRun r = run_default(8.0, false);
+  const PipelineRun r = run_default(8.0, {});
   EXPECT_GE(r.epochs, 75);
   EXPECT_GE(r.validated, r.epochs / 3) << "validated " << r.validated << " of " << r.epochs;
   ASSERT_GT(r.validated, 0);
@@ -120,9 +131,26 @@ TEST(Pipeline, DefaultScenarioGivesValidatedCentimetreFixes) {
 TEST(Pipeline, AMisSurveyedBeaconIsNeverPartOfAValidatedFixThatIsWrong) {
   // With beacon 5 moved 1 m in the map, an epoch that uses it fails the chi-square test
   // (excluded with >= 5 beacons: degraded) — a validated fix stays within centimetres.
-  const PipelineRun r = run_default(5.0, true);
+  const PipelineRun r = run_default(5.0, {.break_map = true});
   EXPECT_GT(r.epochs, 40);
   EXPECT_LT(r.max_validated_h_err_m, 0.15);
+}
+
+TEST(Pipeline, MotionCompensationKeepsARollingShutterOnTheMoveAtCentimetres) {
+  // Bearings of one epoch span 100 ms of driving at 3.3 m/s (and a rolling shutter's rows add
+  // their own times): moved to the epoch time they give centimetre fixes; averaged as they are,
+  // the fix lags the vehicle by about v x 50 ms and fails its consistency test.
+  const PipelineRun on = run_default(6.0, {.rolling_shutter = true, .compensate = true});
+  const PipelineRun off = run_default(6.0, {.rolling_shutter = true, .compensate = false});
+  ASSERT_GT(on.validated, 20);
+  const double rms_on = std::sqrt(on.sum_h2 / on.validated);
+  EXPECT_LT(rms_on, 0.04);
+  const double rms_off = off.validated > 0 ? std::sqrt(off.sum_h2 / off.validated) : 1.0;
+  EXPECT_GT(rms_off, 3 * rms_on) << "compensation made no difference";
+  std::printf(
+      "[ measured ] rolling shutter, 3.3 m/s: validated RMS %.2f cm compensated (%d "
+      "epochs), %.2f cm without (%d validated)\n",
+      100 * rms_on, on.validated, 100 * rms_off, off.validated);
 }
 
 TEST(Pipeline, RefusesACalibrationForAnotherSensorSize) {
