@@ -315,7 +315,12 @@ void Pipeline::close_epoch(const source::FrameView& frame) noexcept {
         // fix the running filter accepted (a first fix after (re-)initialisation is degraded).
         const bool redundant = est.dof > 0 && est.excluded.empty() && !est.ambiguous &&
                                (motion_known || !config_.motion_compensation);
-        validated_fix = redundant && e.update == filter::UpdateResult::kAccepted;
+        const bool motion_good =
+            !config_.motion_compensation ||
+            (motion && motion->covariance.block<3, 3>(3, 3).diagonal().maxCoeff() <
+                           config_.max_velocity_sigma_for_validation_mps *
+                               config_.max_velocity_sigma_for_validation_mps);
+        validated_fix = redundant && motion_good && e.update == filter::UpdateResult::kAccepted;
         degraded_fix = !validated_fix;
       }
     }

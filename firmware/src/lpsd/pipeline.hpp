@@ -68,6 +68,10 @@ struct PipelineConfig {
   std::int64_t carry_over_ns = 0;
   bool stale_motion_compensation = true;  // past max_coast_s: compensate with the last motion
   double max_velocity_sigma_for_compensation_mps = 1.0;
+  // A fix is validated only when the motion that moved its bearings is known this well: a
+  // velocity error dv shifts a bearing carried dt by dv dt (0.15 m/s x 0.2 s = 3 cm); the
+  // filter settles near 0.1-0.15 m/s on the default pass.
+  double max_velocity_sigma_for_validation_mps = 0.15;
   double cold_start_sigma_rad = 3.5e-4;  // fused-bearing floor while motion is unknown (0.02 deg)
   // The rig camera each source (frame stream) is, in source order: one front end (detector,
   // tracker) per entry. Source 0 closes the epochs; feed the others' frames of the same instant
