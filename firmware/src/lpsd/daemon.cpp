@@ -676,9 +676,10 @@ RunSummary Daemon::run(const std::atomic<bool>& stop) {
   if (config_.realtime && realtime_) {  // never SCHED_FIFO a loop that runs flat out (asap)
     // Frame in, epoch out is the deadline: lock memory and run the loop SCHED_FIFO when the
     // kernel permits (root or CAP_SYS_NICE / RLIMIT_RTPRIO); otherwise say so and go on.
+    // Memory is not mlockall()ed: every library mapping would count (OpenCV's BLAS alone
+    // maps ~250 MB of thread buffers, against a 100 MB budget); the pipeline allocates nothing
+    // per frame and touches the same pages every frame, so it does not fault in steady state.
     std::string why;
-    const bool locked = rt::lock_memory(why);
-    if (!locked && !options_.quiet) std::fprintf(stderr, "lpsd: note: mlockall: %s\n", why.c_str());
     fifo_ = rt::make_current_thread_fifo(config_.rt_priority, why);
     if (!fifo_ && !options_.quiet)
       std::fprintf(stderr, "lpsd: note: SCHED_FIFO %d refused (%s): normal scheduling\n",
