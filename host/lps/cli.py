@@ -26,6 +26,7 @@ SUBCOMMAND_MODULES: list[str] = [
     "lps.flash",
     "lps.log",
     "lps.export",
+    "lps.calibrate",
 ]
 
 
