@@ -132,3 +132,35 @@ TEST(SerialLink, RefusesToReplaceARegularFileWithItsLink) {
 }
 
 }  // namespace
+
+namespace {
+
+TEST(SerialLink, ADeviceIsSetRawAtTheRequestedBaud) {
+  // A pty's slave is a real kernel tty: termios applies to it as to /dev/ttyUSB0.
+  const int master = posix_openpt(O_RDWR | O_NOCTTY);
+  ASSERT_GE(master, 0);
+  ASSERT_EQ(grantpt(master), 0);
+  ASSERT_EQ(unlockpt(master), 0);
+  char name[128] = {};
+  ASSERT_EQ(ptsname_r(master, name, sizeof name), 0);
+  for (const int baud : {9600, 115200, 921600}) {
+    SerialLink l = SerialLink::open_device(name, baud);
+    ASSERT_GE(l.input_fd(), 0);
+    termios t{};
+    ASSERT_EQ(tcgetattr(l.input_fd(), &t), 0);
+    const speed_t want = baud == 9600 ? B9600 : baud == 115200 ? B115200 : B921600;
+    EXPECT_EQ(cfgetospeed(&t), want) << baud;
+    EXPECT_EQ(t.c_lflag & (ICANON | ECHO | ISIG), 0u) << "not raw";
+    EXPECT_EQ(t.c_oflag & OPOST, 0u) << "output post-processing would turn LF into CR LF";
+    EXPECT_EQ(t.c_cflag & CSIZE, static_cast<tcflag_t>(CS8));
+    EXPECT_EQ(t.c_cflag & (PARENB | CSTOPB | CRTSCTS), 0u) << "not 8N1 without flow control";
+    EXPECT_DOUBLE_EQ(l.line_seconds(100), 1000.0 / baud);
+    // Bytes written go out unchanged.
+    const std::string epoch = "$GNHDT,90.000,T*1B\r\n";
+    ASSERT_EQ(l.write_all(epoch, 50'000'000), WriteStatus::kOk);
+    EXPECT_EQ(read_for(master, epoch.size(), 1000), epoch);
+  }
+  ::close(master);
+}
+
+}  // namespace
