@@ -27,3 +27,6 @@ target_link_libraries(lps-nmea-sample PRIVATE lps_nmea lps_warnings)
 
 add_executable(lpsd lpsd_main.cpp)
 target_link_libraries(lpsd PRIVATE lps_lpsd lps_warnings)
+
+add_executable(lps-beacon-bench lps_beacon_bench_main.cpp)
+target_link_libraries(lps-beacon-bench PRIVATE lps_benchtest lps_sim lps_source lps_warnings)

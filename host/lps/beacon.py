@@ -131,6 +131,10 @@ def _open_port(url: str, baud: int):
 
 
 def _run(args: argparse.Namespace) -> int:
+    if args.action == "bench":
+        from lps import beacon_bench
+
+        return beacon_bench.run_cli(args)
     if args.action == "decode-sim":
         if not args.file or not args.chip_period_ns:
             raise LpsError("decode-sim needs FILE and --chip-period-ns")
@@ -154,14 +158,18 @@ def _run(args: argparse.Namespace) -> int:
 def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser(
         "beacon",
-        help="talk to beacond (status, stats, mode, reload) or decode its sim output",
-        description="Send one request to beacond's control interface and print the reply, or "
-        "decode `beacond --gpio sim:PATH` output back to beacon IDs.",
+        help="talk to beacond (status, stats, mode, reload), decode its sim output, bench-test",
+        description="Send one request to beacond's control interface and print the reply, "
+        "decode `beacond --gpio sim:PATH` output back to beacon IDs, or bench-test beacons "
+        "from a replay or scenario (`bench`: a pass/fail table, docs/host_tools.md).",
     )
-    p.add_argument("action", choices=("status", "stats", "mode", "reload", "decode-sim"))
+    p.add_argument("action", choices=("status", "stats", "mode", "reload", "decode-sim", "bench"))
     p.add_argument("file", nargs="?", help="the mode for `mode`; the sim file for `decode-sim`")
     p.add_argument("--port", help="serial port or pyserial URL of beacond's control interface")
     p.add_argument("--baud", type=int, default=115200)
-    p.add_argument("--chip-period-ns", type=int, help="decode-sim: the config's chip period")
+    p.add_argument("--chip-period-ns", type=int, help="decode-sim, bench: the config's chip period")
     p.add_argument("--active-low", action="store_true", help="decode-sim: lines are active-low")
+    from lps import beacon_bench
+
+    beacon_bench.add_arguments(p)
     p.set_defaults(func=_run)

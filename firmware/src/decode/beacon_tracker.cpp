@@ -43,6 +43,8 @@ void BeaconTracker::start_track(const detect::Region& r) {
     t.id = 0;
     t.serial = next_serial_++;
     t.confidence = 0;
+    t.chip0_t_ns = 0;
+    t.decodes = 0;
     t.x = r.x;
     t.y = r.y;
     t.cx = static_cast<int>(std::lround(r.x));
@@ -377,6 +379,8 @@ void BeaconTracker::try_decode(Track& t) noexcept {
   t.identified = true;
   t.id = m->chip.id;
   t.confidence = m->chip.confidence;
+  t.chip0_t_ns = m->chip0_t_ns;
+  ++t.decodes;
 }
 
 std::span<const Observation> BeaconTracker::update(
@@ -460,7 +464,8 @@ std::span<const Observation> BeaconTracker::update(
     }
     ++stats_.tracks;
     if (t.identified) ++stats_.identified;
-    states_[state_count_++] = {t.serial, t.identified, t.id, t.x, t.y, t.age, t.missed};
+    states_[state_count_++] = {t.serial, t.identified, t.id,         t.x,       t.y,        t.age,
+                               t.missed, t.confidence, t.chip0_t_ns, t.decodes, t.amplitude};
   }
   return {observations_.data(), observation_count_};
 }

@@ -78,6 +78,14 @@ struct TrackState {
   double x = 0, y = 0;
   int age_frames = 0;
   int missed_frames = 0;
+  // Read-only diagnostics (the bench test, docs/host_tools.md): the last accepted decode's soft
+  // agreement and chip-0 start (codebook::WindowMatch::chip0_t_ns, 0 before the first), how many
+  // decodes were accepted, and the fitted modulation amplitude (exponential mean, DN; 0 before
+  // the first significant on-frame fit).
+  float confidence = 0;
+  std::int64_t chip0_t_ns = 0;
+  int decodes = 0;
+  double amplitude_dn = 0;
 };
 
 struct TrackerStats {
@@ -123,8 +131,10 @@ class BeaconTracker {
     std::uint32_t id = 0;
     std::uint32_t serial = 0;
     float confidence = 0;
-    double x = 0, y = 0;  // best position (fit when measured, else the region)
-    int cx = 0, cy = 0;   // sampling / patch centre, full-sensor pixels
+    std::int64_t chip0_t_ns = 0;  // the last accepted decode's start of chip 0
+    int decodes = 0;              // accepted decodes
+    double x = 0, y = 0;          // best position (fit when measured, else the region)
+    int cx = 0, cy = 0;           // sampling / patch centre, full-sensor pixels
     int age = 0, missed = 0;
     int samples_since_decode = 0;
     int flips = 0;                // on <-> off changes of the classified state

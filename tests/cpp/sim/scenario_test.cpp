@@ -25,7 +25,8 @@ const char* const kNamed[] = {"default",
                               "glints",
                               "mains_flicker",
                               "vibration",
-                              "rolling_shutter_driving_2mps"};
+                              "rolling_shutter_driving_2mps",
+                              "bench"};
 
 TEST(Scenario, TheNamedSetIsExactlyTheFilesAndEachRenders) {
   std::set<std::string> files, named(std::begin(kNamed), std::end(kNamed));
