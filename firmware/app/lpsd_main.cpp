@@ -18,13 +18,15 @@ namespace {
 constexpr const char* kUsage =
     "usage: lpsd --config FILE [--serial PATH|-|pty:LINK|file:PATH] [--pty LINK] [--baud N]\n"
     "            [--store DIR] [--duration SECONDS] [--self-test] [--quiet]\n"
-    "            [--truth FILE]\n"
+    "            [--truth FILE] [--observations FILE]\n"
     "Turns camera frames into an NMEA pose stream (docs/lpsd.md). --serial - writes NMEA to\n"
     "stdout; --pty LINK creates a pseudo-terminal and symlinks its slave to LINK (what gpsd or\n"
     "`lps` open). Without --duration it runs until SIGINT/SIGTERM. A run summary (JSON) goes to\n"
     "stderr at exit. --self-test loads everything, runs 0.5 s into /dev/null and exits 0 when\n"
     "the unit would start (a new firmware is rolled back when it fails). --truth FILE (synthetic\n"
-    "source only) writes the true pose of every epoch as a CSV for `lps analyze --truth`.\n";
+    "source only) writes the true pose of every epoch as a CSV for `lps analyze --truth`.\n"
+    "--observations FILE records every identified centroid and epoch pose (JSON Lines) for\n"
+    "in-field calibration (docs/lpsd.md).\n";
 
 std::atomic<bool> g_stop{false};
 void on_signal(int) { g_stop.store(true); }
@@ -66,6 +68,8 @@ int main(int argc, char** argv) {
         usage_error("--duration '" + v[i] + "': expected seconds >= 0");
     } else if (a == "--truth") {
       o.truth_path = value(i);
+    } else if (a == "--observations") {
+      o.observations_path = value(i);
     } else if (a == "--self-test") {
       self_test = true;
     } else if (a == "--quiet") {

@@ -295,6 +295,26 @@ Daemon::Daemon(const DaemonOptions& options) : options_(options) {
     if (!truth_) throw ConfigError("--truth " + options_.truth_path + ": " + std::strerror(errno));
     std::fputs("t_utc_ns,x_m,y_m,z_m,roll_deg,pitch_deg,yaw_deg\n", truth_);
   }
+  if (!options_.observations_path.empty()) {
+    observations_ = std::fopen(options_.observations_path.c_str(), "w");
+    if (!observations_)
+      throw ConfigError("--observations " + options_.observations_path + ": " +
+                        std::strerror(errno));
+    // The header names what the pixels mean: the config (rig, calibration, map) they came with.
+    nlohmann::json h;
+    h["type"] = "header";
+    h["format"] = "lps-observations";
+    h["version"] = 1;
+    h["writer"] = kVersion;
+    h["config"] = fs::absolute(options_.config_path).string();
+    h["map"] = map_->description();
+    nlohmann::json cams = nlohmann::json::array();
+    for (std::size_t k = 0; k < camera_indices_.size(); ++k)
+      cams.push_back(rig_->camera(camera_indices_[k]).name);
+    h["cameras"] = cams;
+    h["sensor"] = sensor_text_;
+    std::fprintf(observations_, "%s\n", h.dump().c_str());
+  }
   protocol::MaintenanceConfig mc;
   mc.unlock_code = have_store ? config_.maintenance.unlock_code : "";
   mc.unlock_timeout_ns = static_cast<std::int64_t>(config_.maintenance.unlock_timeout_s * 1e9);
@@ -308,6 +328,31 @@ Daemon::Daemon(const DaemonOptions& options) : options_(options) {
 
 Daemon::~Daemon() {
   if (truth_) std::fclose(truth_);
+  if (observations_) std::fclose(observations_);
+}
+
+void Daemon::log_observations(std::size_t source_index) {
+  // One line per identified centroid: what in-field calibration refines against (docs/lpsd.md).
+  const std::string& cam = rig_->camera(pipeline_->camera_of(source_index)).name;
+  for (const decode::Observation& o : pipeline_->last_observations(source_index))
+    std::fprintf(observations_,
+                 "{\"type\":\"observation\",\"t_ns\":%lld,\"camera\":\"%s\",\"id\":%u,"
+                 "\"x\":%.4f,\"y\":%.4f,\"sigma_px\":%.4f}\n",
+                 static_cast<long long>(o.t_ns), cam.c_str(), o.id, o.x, o.y, o.sigma_px);
+}
+
+void Daemon::log_epoch(const EpochResult& e) {
+  if (!e.state) return;
+  const resect::RollPitchYaw rpy = resect::roll_pitch_yaw(e.state->pose.R_world_body);
+  const resect::Vec3& p = e.state->pose.position_m;
+  std::fprintf(observations_,
+               "{\"type\":\"epoch\",\"t_ns\":%lld,\"utc_ns\":%lld,\"integrity\":\"%s\","
+               "\"beacons\":%d,\"position_m\":[%.4f,%.4f,%.4f],"
+               "\"rpy_deg\":[%.5f,%.5f,%.5f]}\n",
+               static_cast<long long>(e.t_ref_ns), static_cast<long long>(e.utc_ns),
+               std::string(nmea::to_string(e.integrity)).c_str(), e.beacons_used, p.x(), p.y(),
+               p.z(), rpy.roll_rad * 180 / M_PI, rpy.pitch_rad * 180 / M_PI,
+               rpy.yaw_rad * 180 / M_PI);
 }
 
 bool Daemon::apply_output(const nmea::OutputConfig& out, double rate_hz) {
@@ -752,10 +797,15 @@ RunSummary Daemon::run(const std::atomic<bool>& stop) {
       const std::int64_t c3 = clock_ns(CLOCK_THREAD_CPUTIME_ID);
       pipeline_->process(other_view_, k);
       pipeline_cpu_ns_ += clock_ns(CLOCK_THREAD_CPUTIME_ID) - c3;
+      if (observations_) log_observations(k);
     }
     const std::int64_t c1 = clock_ns(CLOCK_THREAD_CPUTIME_ID);
     const bool closed = pipeline_->process(view, 0);
     pipeline_cpu_ns_ += clock_ns(CLOCK_THREAD_CPUTIME_ID) - c1;
+    if (observations_) {
+      log_observations(0);
+      if (closed) log_epoch(pipeline_->epoch());
+    }
     if (windows_) {
       const source::Window w = windows_->update(pipeline_->tracker().tracks());
       if (!(w == source0->window())) source0->request_window(w);

@@ -49,6 +49,7 @@ struct DaemonOptions {
   std::string self_path;   // argv[0] resolved: the binary a firmware upload replaces
   bool quiet = false;
   std::string truth_path;  // synthetic source: the true pose of every epoch (CSV, lps analyze)
+  std::string observations_path;  // every identified centroid and epoch pose (JSON Lines)
 };
 
 struct RunSummary {
@@ -96,6 +97,9 @@ class Daemon : private protocol::MaintenanceBackend {
   std::unique_ptr<sim::Scenario> scenario_;
   std::unique_ptr<sim::TrajectoryModel> trajectory_;
   std::FILE* truth_ = nullptr;
+  std::FILE* observations_ = nullptr;
+  void log_observations(std::size_t source_index);
+  void log_epoch(const EpochResult& e);
   std::int64_t utc_offset_ns_ = 0;  // UTC - source time, refreshed every epoch
   std::unique_ptr<map::BeaconMap> map_;
   std::unique_ptr<map::BeaconMap> pending_map_;

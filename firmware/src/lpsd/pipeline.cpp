@@ -106,6 +106,7 @@ bool Pipeline::process(const source::FrameView& frame, std::size_t source_index)
 
   const auto regions = fe.detector->process(frame);
   const auto observations = fe.tracker->update(frame, regions);
+  fe.last = observations;
   for (const decode::Observation& o : observations) {
     ++stats_.observations;
     const int b = map_->index_of(o.id);

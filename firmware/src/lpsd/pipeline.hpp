@@ -134,6 +134,11 @@ class Pipeline {
     return *fronts_.at(source_index).tracker;
   }
   std::size_t sources() const { return fronts_.size(); }
+  // The identified observations of source i's last frame (valid until its next process()).
+  std::span<const decode::Observation> last_observations(std::size_t source_index) const {
+    return fronts_.at(source_index).last;
+  }
+  std::size_t camera_of(std::size_t source_index) const { return fronts_.at(source_index).camera; }
   const PipelineConfig& config() const { return config_; }
 
   // Runtime changes (between frames): a new map (the caller keeps it alive), epoch period.
@@ -164,6 +169,7 @@ class Pipeline {
     std::size_t camera = 0;
     std::unique_ptr<detect::FrameDifferencer> detector;
     std::unique_ptr<decode::BeaconTracker> tracker;
+    std::span<const decode::Observation> last;
     std::uint64_t last_sequence = 0;
     bool have_sequence = false;
   };
