@@ -30,3 +30,7 @@ target_link_libraries(lpsd PRIVATE lps_lpsd lps_warnings)
 
 add_executable(lps-beacon-bench lps_beacon_bench_main.cpp)
 target_link_libraries(lps-beacon-bench PRIVATE lps_benchtest lps_sim lps_source lps_warnings)
+
+add_executable(lps-field-calibrate lps_field_calibrate_main.cpp)
+target_link_libraries(lps-field-calibrate PRIVATE lps_calib lps_lpsd nlohmann_json::nlohmann_json
+                                                  lps_warnings)
