@@ -23,6 +23,9 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
+import shutil
+import subprocess
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -403,7 +406,48 @@ def summary(cal: Calibration) -> str:
     return "\n".join(lines)
 
 
+FIELD_BINARY = "lps-field-calibrate"
+
+
+def field_calibrate(
+    log: str,
+    out: str,
+    config: str | None = None,
+    free: str | None = None,
+    report: str | None = None,
+    binary: Path | None = None,
+) -> str:
+    """In-field refinement (docs/calibration.md): runs lps-field-calibrate on an lpsd
+    observation log, which writes the refined rig atomically; returns its summary."""
+    if not Path(log).is_file():
+        raise LpsError(f"{log}: no such file", "record one with `lpsd --observations FILE`")
+    if binary is None:
+        root = Path(__file__).resolve().parents[2]
+        dirs = [Path(os.environ["LPS_BUILD_DIR"])] if os.environ.get("LPS_BUILD_DIR") else []
+        found = [d / "bin" / FIELD_BINARY for d in [*dirs, root / "build"]]
+        found = [p for p in found if p.is_file()] or [shutil.which(FIELD_BINARY)]
+        if not found[0]:
+            raise LpsError(
+                f"{FIELD_BINARY} not found", "build it (`make build`) or set LPS_BUILD_DIR"
+            )
+        binary = Path(found[0])
+    cmd = [str(binary), "--observations", log, "--out", out]
+    for flag, value in (("--config", config), ("--free", free), ("--report", report)):
+        if value:
+            cmd += [flag, value]
+    proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    if proc.returncode != 0:
+        message = proc.stderr.strip().splitlines()[0] if proc.stderr.strip() else ""
+        raise LpsError(message or f"exit {proc.returncode}", f"`{' '.join(cmd)}` failed")
+    return proc.stdout.rstrip("\n")
+
+
 def run(args: argparse.Namespace) -> int:
+    if args.field:
+        print(field_calibrate(args.field, args.out, args.config, args.free, args.field_report))
+        return 0
+    if not args.images_dir:
+        raise LpsError("give IMAGES_DIR or --field LOG", "lps calibrate --help")
     cols, rows = parse_board(args.board)
     if not args.square_m > 0:
         raise LpsError(f"--square-m {args.square_m}: must be positive", "the square side in metres")
@@ -431,7 +475,15 @@ def register(subparsers) -> None:
         help="calibrate a camera from checkerboard images into a rig file",
         description="Checkerboard calibration (pinhole or fisheye) into the rig YAML lpsd reads.",
     )
-    p.add_argument("images_dir", metavar="IMAGES_DIR", help="folder of checkerboard images")
+    p.add_argument(
+        "images_dir", metavar="IMAGES_DIR", nargs="?", help="folder of checkerboard images"
+    )
+    p.add_argument(
+        "--field", metavar="LOG", help="in-field refinement from an lpsd observation log"
+    )
+    p.add_argument("--config", help="--field: the lpsd config (default: the log's)")
+    p.add_argument("--free", help="--field: free parameters, e.g. fx,fy,cx,cy,k1,k2,rotation")
+    p.add_argument("--field-report", help="--field: JSON report to write")
     p.add_argument("--board", default="9x6", help="inner corners COLSxROWS (default 9x6)")
     p.add_argument("--square-m", type=float, default=0.04, help="square side, metres")
     p.add_argument("--model", choices=["pinhole", "fisheye"], default="pinhole")
