@@ -19,6 +19,7 @@
 #include "calib/rig_writer.hpp"
 #include "lpsd/config.hpp"
 #include "map/beacon_map.hpp"
+#include "resect/geometry.hpp"
 
 namespace {
 
@@ -124,8 +125,9 @@ int run(int argc, char** argv) {
       << "\n";
   for (const auto& c : r.cameras) {
     char b[200];
-    std::snprintf(b, sizeof b, "  %-8s %6zu obs  RMS %.4f px -> %.4f px\n", c.camera.c_str(),
-                  c.observations, c.rms_before_px, c.rms_after_px);
+    std::snprintf(b, sizeof b, "  %-8s %6zu obs  RMS %.4f px -> %.4f px (noise %.4f px)\n",
+                  c.camera.c_str(), c.observations, c.rms_before_px, c.rms_after_px,
+                  c.noise_rms_px);
     sum << b;
   }
   for (const auto& p : r.parameters) {
@@ -156,7 +158,8 @@ int run(int argc, char** argv) {
       j["cameras"].push_back({{"camera", c.camera},
                               {"observations", c.observations},
                               {"rms_before_px", c.rms_before_px},
-                              {"rms_after_px", c.rms_after_px}});
+                              {"rms_after_px", c.rms_after_px},
+                              {"noise_rms_px", c.noise_rms_px}});
     }
     for (const auto& p : r.parameters) {
       j["parameters"].push_back({{"camera", p.camera},
@@ -167,7 +170,21 @@ int run(int argc, char** argv) {
                                  {"sigma", p.sigma},
                                  {"determined", p.determined}});
     }
-    report = j.dump(2) + "\n";
+    // Epoch poses after and before (fitted with the starting calibration): for position-bias
+    // checks against a simulator's truth.
+    for (const auto* list : {&r.epochs, &r.epochs_before}) {
+      auto& arr = j[list == &r.epochs ? "epochs_after" : "epochs_before"];
+      arr = nlohmann::json::array();
+      for (const auto& e : *list) {
+        const auto rpy = lps::resect::roll_pitch_yaw(e.pose.R_world_body);
+        constexpr double kToDeg = 180.0 / 3.14159265358979323846;
+        arr.push_back(
+            {{"t_ns", e.t_ns},
+             {"position_m", {e.pose.position_m.x(), e.pose.position_m.y(), e.pose.position_m.z()}},
+             {"rpy_deg", {rpy.roll_rad * kToDeg, rpy.pitch_rad * kToDeg, rpy.yaw_rad * kToDeg}}});
+      }
+    }
+    report = j.dump(1) + "\n";
   }
   lps::calib::write_file_atomically(out_path, yaml);
   if (!report_path.empty()) lps::calib::write_file_atomically(report_path, report);

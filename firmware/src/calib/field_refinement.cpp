@@ -320,6 +320,17 @@ class Problem {
     return it;
   }
 
+  double noise_rms_px(std::size_t camera) const {
+    double sum = 0;
+    std::size_t n = 0;
+    for (const Link& l : links_) {
+      if (obs_[l.obs].camera != camera) continue;
+      sum += 2 * obs_[l.obs].sigma_px * obs_[l.obs].sigma_px;
+      ++n;
+    }
+    return n > 0 ? std::sqrt(sum / static_cast<double>(n)) : 0.0;
+  }
+
   double rms_px(const State& s, std::size_t camera, std::size_t* n) const {
     const auto m = models(s);
     double sum = 0;
@@ -605,7 +616,12 @@ FieldResult refine_field_calibration(const camera::RigConfig& rig,
     CameraResidualStats st;
     st.camera = rig.cameras[c].name;
     st.rms_before_px = problem.rms_px(state, c, &st.observations);
+    st.noise_rms_px = problem.noise_rms_px(c);
     result.cameras.push_back(st);
+  }
+
+  for (std::size_t k = 0; k < state.poses.size(); ++k) {
+    result.epochs_before.push_back({used_times[k], state.poses[k]});
   }
 
   // The free parameters.
@@ -643,9 +659,10 @@ FieldResult refine_field_calibration(const camera::RigConfig& rig,
   std::vector<Param> params = all;
   std::vector<bool> undetermined(all.size(), false);
   std::vector<double> sigma(all.size(), 0);
-  const State start = state;
-  for (int round = 0; round < 4; ++round) {
-    state = start;
+  // One parameter at a time (the weakest), warm-started from the last solution with it put
+  // back: of two parameters the data only determines together (a narrow camera's yaw and cx),
+  // the one the prior knows better stays free.
+  for (std::size_t round = 0; round <= all.size(); ++round) {
     std::vector<Param> active;
     std::vector<std::size_t> map_to_all;
     for (std::size_t i = 0; i < all.size(); ++i) {
@@ -672,33 +689,48 @@ FieldResult refine_field_calibration(const camera::RigConfig& rig,
                        static_cast<double>(params.size());
     result.chi2_per_dof = dof > 0 ? N.chi2 / dof : 0;
     const double scale = std::max(1.0, result.chi2_per_dof);
-    bool changed = false;
-    if (!params.empty()) {
-      const MatX cov = S.ldlt().solve(MatX::Identity(S.rows(), S.cols())) * scale;
-      VecX D(static_cast<Eigen::Index>(params.size()));
-      for (std::size_t i = 0; i < params.size(); ++i) {
-        D(static_cast<Eigen::Index>(i)) = params[i].prior_sigma;
+    if (params.empty()) break;
+    const MatX cov = S.ldlt().solve(MatX::Identity(S.rows(), S.cols())) * scale;
+    VecX D(static_cast<Eigen::Index>(params.size()));
+    for (std::size_t i = 0; i < params.size(); ++i) {
+      D(static_cast<Eigen::Index>(i)) = params[i].prior_sigma;
+    }
+    const MatX A = D.asDiagonal() * S_data * D.asDiagonal();
+    Eigen::SelfAdjointEigenSolver<MatX> es(A);
+    const double emax = std::max(es.eigenvalues().maxCoeff(), 1e-300);
+    std::size_t worst = SIZE_MAX;
+    double worst_score = 0;
+    for (std::size_t i = 0; i < params.size(); ++i) {
+      const auto ii = static_cast<Eigen::Index>(i);
+      sigma[map_to_all[i]] = std::sqrt(std::max(cov(ii, ii), 0.0));
+      const double ratio = sigma[map_to_all[i]] / params[i].prior_sigma;
+      double score = ratio > opt.max_sigma_ratio ? ratio : 0.0;
+      for (Eigen::Index e = 0; e < es.eigenvalues().size(); ++e) {
+        const double load = std::abs(es.eigenvectors()(ii, e));
+        if (es.eigenvalues()(e) < opt.min_relative_eigenvalue * emax && load > 0.5) {
+          score = std::max(score, 1e6 + load);  // singular directions first
+        }
       }
-      const MatX A = D.asDiagonal() * S_data * D.asDiagonal();
-      Eigen::SelfAdjointEigenSolver<MatX> es(A);
-      const double emax = std::max(es.eigenvalues().maxCoeff(), 1e-300);
-      for (std::size_t i = 0; i < params.size(); ++i) {
-        const auto ii = static_cast<Eigen::Index>(i);
-        sigma[map_to_all[i]] = std::sqrt(std::max(cov(ii, ii), 0.0));
-        bool weak = sigma[map_to_all[i]] > opt.max_sigma_ratio * params[i].prior_sigma;
-        for (Eigen::Index e = 0; e < es.eigenvalues().size(); ++e) {
-          if (es.eigenvalues()(e) < opt.min_relative_eigenvalue * emax &&
-              std::abs(es.eigenvectors()(ii, e)) > 0.5) {
-            weak = true;
-          }
-        }
-        if (weak) {
-          undetermined[map_to_all[i]] = true;
-          changed = true;
-        }
+      if (score > worst_score) {
+        worst_score = score;
+        worst = i;
       }
     }
-    if (!changed) break;
+    if (worst == SIZE_MAX) break;
+    undetermined[map_to_all[worst]] = true;
+    // Put it back to its prior value for the next round.
+    const Param& p = params[worst];
+    auto& cam = state.rig.cameras[p.camera];
+    if (p.kind == Kind::kIntrinsic) {
+      set_intrinsic(&cam.params, p.name, p.prior);
+    } else if (p.kind == Kind::kTranslation) {
+      cam.t_body_camera_m(p.index) = p.prior;
+    } else {
+      const Mat3& R0 = rig.cameras[p.camera].R_body_camera;
+      Vec3 w = log_so3(cam.R_body_camera * R0.transpose());
+      w(p.index) = 0;
+      cam.R_body_camera = exp_so3(w) * R0;
+    }
   }
 
   for (std::size_t c = 0; c < ncam; ++c) {

@@ -24,8 +24,9 @@
 // Observability: a free parameter is "not determined by this data" when its posterior sigma is
 // above max_sigma_ratio times its prior sigma, or when, in prior-sigma units, the data's
 // information matrix has an eigenvalue below min_relative_eigenvalue (of the largest) with a
-// component above 0.5 on it; such parameters are put back to their prior value, fixed, and the
-// rest solved again.
+// component above 0.5 on it; the weakest such parameter is put back to its prior value and
+// fixed, the rest solved again, until none is left (one at a time: of two parameters the data
+// only determines together, like a narrow camera's yaw and cx, the better-known one stays free).
 // Assumptions: the beacon map is right (survey errors enter as calibration error); observations
 // are identified (IDs correct); the epoch poses are good enough to start from (lpsd's output).
 // Outputs: FieldResult: refined rig, per-parameter estimate / sigma / determined flag, per-camera
@@ -97,13 +98,15 @@ struct CameraResidualStats {
   std::string camera;
   std::size_t observations = 0;
   double rms_before_px = 0, rms_after_px = 0;
+  double noise_rms_px = 0;  // what the sigma_px allow: sqrt(mean(2 sigma^2))
 };
 
 struct FieldResult {
   camera::RigConfig rig;  // the refined calibration
   std::vector<ParameterEstimate> parameters;
   std::vector<CameraResidualStats> cameras;
-  std::vector<FieldEpoch> epochs;  // refined poses of the epochs used
+  std::vector<FieldEpoch> epochs;         // refined poses of the epochs used
+  std::vector<FieldEpoch> epochs_before;  // the same, fitted with the starting calibration
   std::size_t observations_used = 0, observations_rejected = 0;
   int iterations = 0;
   double chi2_per_dof = 0;
