@@ -60,7 +60,7 @@ def main() -> int:
     ap.add_argument("--focal-error", type=float, default=0.02)
     ap.add_argument("--rear-yaw-deg", type=float, default=1.5)
     ap.add_argument("--rear-pitch-deg", type=float, default=0.5)
-    ap.add_argument("--free", default="fx,fy,cx,cy,k1,k2,rotation")
+    ap.add_argument("--free", default="f,cx,cy,k1,k2,rotation")
     args = ap.parse_args()
     bindir = Path(args.build) / "bin"
     tmp = Path(tempfile.mkdtemp(prefix="field-bench-"))
@@ -108,7 +108,7 @@ def main() -> int:
     print("parameter errors against truth, in reported sigma:")
     for p in rep["parameters"]:
         name = p["name"]
-        if name in ("fx", "fy"):
+        if name in ("f", "fx", "fy"):
             t = 811.6
         elif name == "cx":
             t = 727.5

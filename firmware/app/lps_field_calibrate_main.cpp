@@ -25,11 +25,12 @@ namespace {
 
 constexpr const char* kUsage =
     "usage: lps-field-calibrate --observations LOG.jsonl --out RIG.yaml [--config LPSD.yaml]\n"
-    "         [--free fx,fy,cx,cy,k1,k2,rotation] [--reference CAMERA] [--report REPORT.json]\n"
-    "         [--max-time-offset-s 0.05]\n"
+    "         [--free f,cx,cy,k1,k2,rotation] [--reference CAMERA] [--report REPORT.json]\n"
+    "         [--max-time-offset-s 0.05] [--huber-k 3]\n"
     "Refines camera intrinsics and camera-to-body extrinsics from beacon observations recorded\n"
     "by `lpsd --observations`. The config defaults to the one named in the log's header.\n"
-    "Free names: fx fy cx cy k1 k2 p1 p2 k3 k4 (pinhole/fisheye), cu cv c d e (ocam),\n"
+    "Free names: f (= fx, fy at their aspect) or fx fy, cx cy k1 k2 p1 p2 k3 k4 (pinhole,\n"
+    "fisheye), cu cv c d e (ocam),\n"
     "rotation, translation, extrinsics (= both). The reference camera (default: the first)\n"
     "keeps its mounting: it defines the body frame.\n";
 
@@ -68,7 +69,7 @@ int run(int argc, char** argv) {
     } else if (a == "--free") {
       opt.free.clear();
       static const std::vector<std::string> known = {
-          "fx", "fy", "cx", "cy", "k1", "k2", "p1",       "p2",          "k3",
+          "f",  "fx", "fy", "cx", "cy", "k1", "k2",       "p1",          "p2",        "k3",
           "k4", "cu", "cv", "c",  "d",  "e",  "rotation", "translation", "extrinsics"};
       for (const auto& n : split(value())) {
         if (std::find(known.begin(), known.end(), n) == known.end()) {
@@ -76,6 +77,8 @@ int run(int argc, char** argv) {
         }
         opt.free.insert(n);
       }
+    } else if (a == "--huber-k") {
+      opt.huber_k = std::stod(value());
     } else if (a == "--max-time-offset-s") {
       opt.max_time_offset_s = std::stod(value());
     } else if (a == "-h" || a == "--help") {

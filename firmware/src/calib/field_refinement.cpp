@@ -265,6 +265,14 @@ class Problem {
     return S;
   }
 
+  // S x = b with Jacobi scaling (parameters span k2 ~ 1e-5 to f ~ 1e3 in their effect), through
+  // a pivoted LDLT.
+  static VecX solve_scaled(const MatX& S, const VecX& b) {
+    const VecX d = S.diagonal().cwiseMax(1e-300).cwiseSqrt().cwiseInverse();
+    const MatX Ss = d.asDiagonal() * S * d.asDiagonal();
+    return d.asDiagonal() * VecX(Ss.ldlt().solve(d.asDiagonal() * b));
+  }
+
   // Levenberg-Marquardt. Returns the iterations taken.
   int solve(State* s, const std::vector<Param>& params, bool* converged) const {
     double lambda = 1e-4;
@@ -278,7 +286,7 @@ class Problem {
         VecX g;
         std::vector<Mat6> Ainv;
         const MatX S = reduced(N, lambda, &g, &Ainv);
-        const VecX dc = params.empty() ? VecX() : VecX(S.ldlt().solve(-g));
+        const VecX dc = params.empty() ? VecX() : solve_scaled(S, -g);
         std::vector<Vec6> dp(N.App.size());
         for (std::size_t k = 0; k < N.App.size(); ++k) {
           dp[k] = -Ainv[k] * (N.bp[k] + (params.empty() ? Vec6::Zero() : Vec6(N.Apc[k] * dc)));
@@ -304,7 +312,7 @@ class Problem {
           c = ct;
           lambda = std::max(lambda / 3, 1e-12);
           accepted = true;
-          if (rel < 1e-10) {
+          if (rel < 1e-7) {
             *converged = true;
             return it + 1;
           }
@@ -375,7 +383,8 @@ std::vector<Motion> motion_from(const std::vector<std::int64_t>& t_ns,
 
 double prior_sigma_for(const camera::CameraParams& params, const std::string& name,
                        const FieldOptions& o) {
-  if (name == "fx" || name == "fy") return o.prior_focal_rel * get_intrinsic(params, name);
+  if (name == "fx" || name == "fy" || name == "f")
+    return o.prior_focal_rel * get_intrinsic(params, name);
   if (name == "cx" || name == "cy" || name == "cu" || name == "cv") return o.prior_centre_px;
   if (name == "k1") return o.prior_k1;
   if (name == "k2") return o.prior_k2;
@@ -391,10 +400,10 @@ const char* kAxis[3] = {"x", "y", "z"};
 
 std::vector<std::string> intrinsic_names(const camera::CameraParams& params) {
   if (std::holds_alternative<camera::PinholeParams>(params)) {
-    return {"fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3"};
+    return {"fx", "fy", "cx", "cy", "k1", "k2", "p1", "p2", "k3", "f"};
   }
   if (std::holds_alternative<camera::FisheyeParams>(params)) {
-    return {"fx", "fy", "cx", "cy", "k1", "k2", "k3", "k4"};
+    return {"fx", "fy", "cx", "cy", "k1", "k2", "k3", "k4", "f"};
   }
   return {"cu", "cv", "c", "d", "e"};
 }
@@ -432,10 +441,17 @@ double* intrinsic_ref(camera::CameraParams* params, const std::string& n) {
 }  // namespace
 
 double get_intrinsic(const camera::CameraParams& params, const std::string& name) {
+  if (name == "f") return get_intrinsic(params, "fx");
   return *intrinsic_ref(const_cast<camera::CameraParams*>(&params), name);
 }
 
 void set_intrinsic(camera::CameraParams* params, const std::string& name, double value) {
+  if (name == "f") {  // fx and fy together, keeping the pixel aspect ratio
+    const double aspect = get_intrinsic(*params, "fy") / get_intrinsic(*params, "fx");
+    *intrinsic_ref(params, "fx") = value;
+    *intrinsic_ref(params, "fy") = value * aspect;
+    return;
+  }
   *intrinsic_ref(params, name) = value;
 }
 
@@ -452,7 +468,7 @@ bool project_with_intrinsic_jacobian(const camera::CameraModel& model,
     const double rad = num / den;
     const double xd = x * rad + 2 * k[2] * x * y + k[3] * (r2 + 2 * x * x);
     const double yd = y * rad + k[2] * (r2 + 2 * y * y) + 2 * k[3] * x * y;
-    J->setZero(2, 9);
+    J->setZero(2, 10);
     (*J)(0, 0) = xd;
     (*J)(1, 1) = yd;
     (*J)(0, 2) = 1;
@@ -467,6 +483,7 @@ bool project_with_intrinsic_jacobian(const camera::CameraModel& model,
     (*J)(1, 6) = p->fy * (r2 + 2 * y * y);
     (*J)(0, 7) = p->fx * (r2 + 2 * x * x);
     (*J)(1, 7) = p->fy * 2 * x * y;
+    J->col(9) = J->col(0) + J->col(1) * (p->fy / p->fx);
     return true;
   }
   if (const auto* f = std::get_if<camera::FisheyeParams>(&params)) {
@@ -476,7 +493,7 @@ bool project_with_intrinsic_jacobian(const camera::CameraModel& model,
     const double t2 = th * th;
     const double thd = th * (1 + t2 * (f->k[0] + t2 * (f->k[1] + t2 * (f->k[2] + t2 * f->k[3]))));
     const double xp = thd * ux, yp = thd * uy;
-    J->setZero(2, 8);
+    J->setZero(2, 9);
     (*J)(0, 0) = xp + f->alpha * yp;
     (*J)(1, 1) = yp;
     (*J)(0, 2) = 1;
@@ -486,6 +503,7 @@ bool project_with_intrinsic_jacobian(const camera::CameraModel& model,
       (*J)(0, 4 + i) = f->fx * (ux + f->alpha * uy) * tp;
       (*J)(1, 4 + i) = f->fy * uy * tp;
     }
+    J->col(8) = J->col(0) + J->col(1) * (f->fy / f->fx);
     return true;
   }
   const auto& o = std::get<camera::OcamParams>(params);
@@ -626,6 +644,11 @@ FieldResult refine_field_calibration(const camera::RigConfig& rig,
 
   // The free parameters.
   std::set<std::string> free = opt.free;
+  if (free.count("f") != 0 && (free.count("fx") != 0 || free.count("fy") != 0)) {
+    throw CalibError(
+        "free parameters: 'f' (fx and fy together) with 'fx' or 'fy' (hint: one "
+        "focal length f for square pixels, or fx and fy apart)");
+  }
   if (free.count("extrinsics") != 0) {
     free.insert("rotation");
     free.insert("translation");
@@ -690,7 +713,10 @@ FieldResult refine_field_calibration(const camera::RigConfig& rig,
     result.chi2_per_dof = dof > 0 ? N.chi2 / dof : 0;
     const double scale = std::max(1.0, result.chi2_per_dof);
     if (params.empty()) break;
-    const MatX cov = S.ldlt().solve(MatX::Identity(S.rows(), S.cols())) * scale;
+    const VecX dj = S.diagonal().cwiseMax(1e-300).cwiseSqrt().cwiseInverse();
+    const MatX Ss = dj.asDiagonal() * S * dj.asDiagonal();
+    const MatX cov = dj.asDiagonal() * Ss.ldlt().solve(MatX::Identity(S.rows(), S.cols())) *
+                     dj.asDiagonal() * scale;
     VecX D(static_cast<Eigen::Index>(params.size()));
     for (std::size_t i = 0; i < params.size(); ++i) {
       D(static_cast<Eigen::Index>(i)) = params[i].prior_sigma;
@@ -698,6 +724,16 @@ FieldResult refine_field_calibration(const camera::RigConfig& rig,
     const MatX A = D.asDiagonal() * S_data * D.asDiagonal();
     Eigen::SelfAdjointEigenSolver<MatX> es(A);
     const double emax = std::max(es.eigenvalues().maxCoeff(), 1e-300);
+    if (std::getenv("LPS_CALIB_DEBUG") != nullptr) {
+      for (Eigen::Index e = 0; e < es.eigenvalues().size(); ++e) {
+        Eigen::Index top = 0;
+        es.eigenvectors().col(e).cwiseAbs().maxCoeff(&top);
+        std::fprintf(stderr, "eig %g rel %g top %s.%s (%.2f)\n", es.eigenvalues()(e),
+                     es.eigenvalues()(e) / emax,
+                     rig.cameras[params[static_cast<std::size_t>(top)].camera].name.c_str(),
+                     params[static_cast<std::size_t>(top)].name.c_str(), es.eigenvectors()(top, e));
+      }
+    }
     std::size_t worst = SIZE_MAX;
     double worst_score = 0;
     for (std::size_t i = 0; i < params.size(); ++i) {

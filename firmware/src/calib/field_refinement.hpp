@@ -11,7 +11,8 @@
 // The normal equations are reduced onto the calibration parameters by the Schur complement of the
 // 6x6 pose blocks, so thousands of epochs cost little. Parameters (per camera, chosen by
 // FieldOptions::free):
-//   pinhole fx fy cx cy k1 k2 p1 p2 k3; fisheye fx fy cx cy k1 k2 k3 k4; ocam cu cv c d e
+//   pinhole fx fy cx cy k1 k2 p1 p2 k3; fisheye fx fy cx cy k1 k2 k3 k4 (and for both "f": fx and
+//   fy together at their aspect ratio, square pixels); ocam cu cv c d e
 //   (centre_px and the affine; the polynomial is held), and the extrinsics "rotation"
 //   (R_body_camera <- R_body_camera Exp(phi)) and "translation" (t_body_camera_m).
 // Gauge: the body frame is defined by the reference camera's mounting. The reference camera's
@@ -65,15 +66,17 @@ struct FieldEpoch {
 };
 
 struct FieldOptions {
-  // Names of the free parameters, for every camera: fx fy cx cy k1 k2 p1 p2 k3 k4 cu cv c d e,
-  // "rotation", "translation" ("extrinsics" = both). Names a model does not have are ignored.
-  std::set<std::string> free = {"fx", "fy", "cx", "cy", "k1", "k2", "rotation"};
+  // Names of the free parameters, for every camera: f (or fx fy) cx cy k1 k2 p1 p2 k3 k4, cu cv
+  // c d e, "rotation", "translation" ("extrinsics" = both). Names a model does not have are
+  // ignored. With beacons all at one height fy alone is degenerate with the vehicle's height
+  // (v - cy = fy dh / d for every beacon), so the default ties fy to fx.
+  std::set<std::string> free = {"f", "cx", "cy", "k1", "k2", "rotation"};
   std::size_t reference_camera = 0;  // its extrinsics define the body frame (never free)
   double max_time_offset_s = 0.05;   // observation-to-epoch time offset accepted
   double motion_window_s = 0.3;      // velocity / rate baseline: poses within this of the epoch
   std::size_t min_beacons_per_epoch = 3;
   double huber_k = 3.0;  // on the whitened 2-D residual norm
-  int max_iterations = 30;
+  int max_iterations = 50;
   // Prior sigmas (the starting calibration's uncertainty), in parameter units; relative ones
   // multiply the focal length.
   double prior_focal_rel = 0.05;
