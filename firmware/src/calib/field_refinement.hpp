@@ -30,6 +30,8 @@
 // only determines together, like a narrow camera's yaw and cx, the better-known one stays free).
 // Assumptions: the beacon map is right (survey errors enter as calibration error); observations
 // are identified (IDs correct); the epoch poses are good enough to start from (lpsd's output).
+// Diagnostics: LPS_CALIB_DEBUG set in the environment traces LM steps and the observability
+// eigenvalues on stderr.
 // Outputs: FieldResult: refined rig, per-parameter estimate / sigma / determined flag, per-camera
 // RMS before and after.
 #pragma once
