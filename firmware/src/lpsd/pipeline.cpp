@@ -9,6 +9,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "sim/scenario.hpp"
+
 namespace lps::lpsd {
 namespace {
 
@@ -35,6 +37,17 @@ resect::Mat3 exp_so3(const resect::Vec3& w) {
 }
 
 }  // namespace
+
+DetectionParams detection_params(const sim::Scenario& s) {
+  DetectionParams d;
+  d.noise = {s.sensor.dn_per_e(), s.sensor.read_noise_e * s.sensor.dn_per_e(),
+             s.sensor.black_level_dn};
+  d.psf_sigma_px = s.optics.psf_sigma_px;
+  d.code = s.beacons.code;
+  d.chip_period_ns = s.beacons.chip_period_s() * 1e9;
+  d.frames_per_chip = s.beacons.frames_per_chip;
+  return d;
+}
 
 Pipeline::Pipeline(const map::BeaconMap& map, const camera::Rig& rig,
                    std::span<const source::SensorInfo> sensors, const DetectionParams& detection,

@@ -45,6 +45,10 @@
 #include "source/frame.hpp"
 #include "source/frame_source.hpp"
 
+namespace lps::sim {
+struct Scenario;
+}
+
 namespace lps::lpsd {
 
 struct DetectionParams {
@@ -55,6 +59,10 @@ struct DetectionParams {
   int frames_per_chip = 2;
   bool reject_one_frame_events = false;
 };
+
+// What a scenario's simulated camera and beacons imply for detection: the sensor's noise
+// model, the optics' PSF, the codebook and the beacons' chip timing.
+DetectionParams detection_params(const sim::Scenario& scenario);
 
 struct PipelineConfig {
   std::int64_t epoch_period_ns = 100'000'000;  // 1 / output rate

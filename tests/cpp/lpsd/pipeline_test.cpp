@@ -50,13 +50,7 @@ PipelineRun run_default(double seconds, RunOptions opt) {
   s.sensor.rolling_shutter = opt.rolling_shutter;
   sim::SyntheticCamera cam(s);
   const sim::TrajectoryModel truth(s.vehicle, s.scene.vibration, s.seed);
-  lpsd::DetectionParams det;
-  det.noise = {s.sensor.dn_per_e(), s.sensor.read_noise_e * s.sensor.dn_per_e(),
-               s.sensor.black_level_dn};
-  det.psf_sigma_px = s.optics.psf_sigma_px;
-  det.code = s.beacons.code;
-  det.chip_period_ns = s.beacons.chip_period_s() * 1e9;
-  det.frames_per_chip = s.beacons.frames_per_chip;
+  const lpsd::DetectionParams det = lpsd::detection_params(s);
   lpsd::PipelineConfig pc;
   pc.estimator = cfg.estimator;
   pc.filter = cfg.filter;
