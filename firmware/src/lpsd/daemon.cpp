@@ -127,7 +127,8 @@ Daemon::Daemon(const DaemonOptions& options) : options_(options) {
   protocol::FileStoreConfig sc;
   sc.directory = store_dir;
   store_ = std::make_unique<protocol::FileStore>(sc);
-  if (!have_store) store_->config();  // uploads are refused in check_upload
+  // Without a configured store the temporary one only satisfies the server: check_upload
+  // refuses every upload.
 
   const std::string stored_map = have_store ? store_->current_path(protocol::FileKind::kMap) : "";
   map_ = std::make_unique<map::BeaconMap>(
@@ -165,12 +166,7 @@ Daemon::Daemon(const DaemonOptions& options) : options_(options) {
       s.frames = 0;  // lpsd runs until told to stop
       // Put simulated time on this machine's monotonic clock.
       s.start_time_ns = mono_ns() + 200'000'000;
-      det.noise = {s.sensor.dn_per_e(), s.sensor.read_noise_e * s.sensor.dn_per_e(),
-                   s.sensor.black_level_dn};
-      det.psf_sigma_px = s.optics.psf_sigma_px;
-      det.code = s.beacons.code;
-      det.chip_period_ns = s.beacons.chip_period_s() * 1e9;
-      det.frames_per_chip = s.beacons.frames_per_chip;
+      det = detection_params(s);
       if ((config_.beacons.camera_fps && *config_.beacons.camera_fps != s.beacons.camera_fps) ||
           (config_.beacons.frames_per_chip &&
            *config_.beacons.frames_per_chip != s.beacons.frames_per_chip))

@@ -46,7 +46,6 @@ struct DaemonOptions {
   std::optional<int> baud;
   std::optional<std::string> store_dir;
   double duration_s = -1;  // < 0: until a signal
-  std::string self_path;   // argv[0] resolved: the binary a firmware upload replaces
   bool quiet = false;
   std::string truth_path;  // synthetic source: the true pose of every epoch (CSV, lps analyze)
   std::string observations_path;  // every identified centroid and epoch pose (JSON Lines)
@@ -102,7 +101,6 @@ class Daemon : private protocol::MaintenanceBackend {
   void log_epoch(const EpochResult& e);
   std::int64_t utc_offset_ns_ = 0;  // UTC - source time, refreshed every epoch
   std::unique_ptr<map::BeaconMap> map_;
-  std::unique_ptr<map::BeaconMap> pending_map_;
   std::unique_ptr<camera::Rig> rig_;
   std::vector<std::unique_ptr<source::FrameSource>> sources_;  // one per source camera
   std::vector<std::size_t> camera_indices_;                    // their rig cameras
@@ -125,7 +123,6 @@ class Daemon : private protocol::MaintenanceBackend {
   double readout_line_ns_ = 0;  // simulated sources: the release time's row term
   std::int64_t start_ns_ = 0;
   std::int64_t last_write_ns_ = 0;
-  std::int64_t last_frame_ns_ = 0;
   static constexpr std::size_t kLatencies = 4096;
   std::array<std::int64_t, kLatencies> latency_ns_{};     // write() - sensor timestamp
   std::array<std::int64_t, kLatencies> processing_ns_{};  // write() - frame available
