@@ -86,7 +86,7 @@ PipelineRun run_default(double seconds, RunOptions opt) {
         break;
     }
     if (e.integrity == nmea::Integrity::kNoFix) {
-      EXPECT_FALSE(e.state.has_value() && e.integrity != nmea::Integrity::kNoFix);
+      EXPECT_FALSE(e.state.has_value()) << "a no-fix epoch carried a state to output";
       continue;
     }
     EXPECT_TRUE(e.state.has_value());

@@ -81,13 +81,14 @@ TEST(SerialLink, NobodyReadingNeverBlocksAndALateClientSeesFreshEpochs) {
   const std::string link = temp_link();
   SerialLink l = SerialLink::open_pty(link, 115200);
   const std::string epoch(300, 'x');
-  const auto t0 = std::chrono::steady_clock::now();
-  for (int i = 0; i < 200; ++i) {  // 60 kB into a pty nobody reads
+  int written = 0;
+  for (int i = 0; i < 200; ++i) {  // 60 kB into a pty nobody reads (a blocked write hangs here)
     const WriteStatus s = l.write_all(epoch, 20'000'000);
     ASSERT_NE(s, WriteStatus::kError) << l.error();
+    written += s == WriteStatus::kOk;
   }
-  // Not a timing assertion: a blocked write would wait here forever, not a few seconds.
-  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(30));
+  // Without discarding, everything after the first ~4 KiB (13 epochs) would be dropped.
+  EXPECT_GT(written, 150) << "stale output was not discarded to make room";
   EXPECT_GT(l.stale_flushes(), 0u);
   const int c = open_client(link);
   ASSERT_GE(c, 0);
