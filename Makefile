@@ -19,7 +19,7 @@ APT_PACKAGES := build-essential cmake ninja-build pkg-config clang libclang-rt-d
   python3 python3-venv python3-dev gpsd gpsd-clients
 
 .PHONY: deps apt-deps venv build asan fuzz test test-cpp test-py test-asan fuzz-smoke bench demo \
-        format format-check clean
+        format format-check clean hil
 
 deps: apt-deps venv
 
@@ -76,6 +76,11 @@ bench: deps build
 
 demo: deps build
 	bash scripts/demo.sh $(BUILD_DIR)
+
+# beacond on gpio-sim, the libcamera source on vimc and lpsd on a UART, in a Debian 6.1 kernel
+# under qemu (docs/hil.md); downloads and builds are cached in build/hil (HIL_DIR).
+hil: venv build
+	BUILD_DIR=$(BUILD_DIR) PY=$(PY) bash scripts/hil/hil.sh
 
 format:
 	find firmware beacon_controller tests bench -name '*.cpp' -o -name '*.hpp' | xargs clang-format -i
