@@ -51,7 +51,7 @@ target_link_libraries(fuzz_scenario PRIVATE lps_camera lps_codebook lps_resect
 set(_protocol_src ${PROJECT_SOURCE_DIR}/firmware/src/protocol)
 lps_add_fuzzer(fuzz_sentence_parser fuzz_sentence_parser.cpp ${_protocol_src}/sentence_parser.cpp
                ${_protocol_src}/sha256.cpp ${_protocol_src}/file_store.cpp
-               ${_protocol_src}/maintenance.cpp
+               ${_protocol_src}/maintenance.cpp ${_protocol_src}/binary_frame.cpp
                ${PROJECT_SOURCE_DIR}/firmware/src/nmea/sentence_writer.cpp)
 target_include_directories(fuzz_sentence_parser PRIVATE ${PROJECT_SOURCE_DIR}/firmware/src)
 target_link_libraries(fuzz_sentence_parser PRIVATE lps_warnings)

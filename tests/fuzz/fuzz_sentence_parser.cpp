@@ -2,6 +2,7 @@
 // every sentence and reply they produce keeps the framing promises.
 #include <unistd.h>
 
+#include <array>
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
@@ -9,6 +10,7 @@
 #include <string>
 #include <string_view>
 
+#include "protocol/binary_frame.hpp"
 #include "protocol/file_store.hpp"
 #include "protocol/maintenance.hpp"
 #include "protocol/sentence_parser.hpp"
@@ -78,6 +80,19 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (body.size() > SentenceParser::kMaxSentenceBytes) std::abort();
     for (const char c : body)
       if (c < 0x20 || c > 0x7E || c == '*' || c == '$') std::abort();
+  }
+  // COBS: whatever decodes re-encodes to a block without zeros that decodes to the same bytes.
+  static std::array<std::uint8_t, 4096> decoded, again;
+  static std::array<std::uint8_t, cobs_max_encoded(4096)> encoded;
+  if (size <= decoded.size()) {
+    if (const auto n = cobs_decode({data, size}, decoded)) {
+      const auto m = cobs_encode({decoded.data(), *n}, encoded);
+      if (!m) std::abort();
+      for (std::size_t i = 0; i < *m; ++i)
+        if (encoded[i] == 0) std::abort();
+      const auto k = cobs_decode({encoded.data(), *m}, again);
+      if (!k || *k != *n || std::memcmp(again.data(), decoded.data(), *n) != 0) std::abort();
+    }
   }
   // The whole protocol, uploads included, on a store in a scratch directory (the fuzzer's
   // inputs start with the unlock code often enough through the seed corpus).

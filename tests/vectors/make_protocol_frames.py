@@ -1,8 +1,9 @@
 """Writes tests/vectors/protocol_frames.json: lpsd's maintenance protocol as exchanged frames.
 
-The host side of the protocol in a few lines (checksum, base64 chunks, CRC-32, SHA-256), and a
-scripted session with the replies lpsd must give. tests/cpp/protocol/maintenance_test.cpp replays
-it against lps::protocol::MaintenanceServer; tests/python/test_protocol_vectors.py checks the file
+The host side of the protocol in a few lines (checksum, base64 chunks, CRC-32, SHA-256, COBS
+binary chunk frames), and scripted sessions with the replies lpsd must give.
+tests/cpp/protocol/maintenance_test.cpp and binary_frame_test.cpp replay them against
+lps::protocol::MaintenanceServer; tests/python/test_protocol_vectors.py checks the file
 is what this script writes. Rebuild with `.venv/bin/python tests/vectors/make_protocol_frames.py`
 after a deliberate protocol change (and say why in the commit).
 """
@@ -10,11 +11,15 @@ after a deliberate protocol change (and say why in the commit).
 import base64
 import hashlib
 import json
+import random
+import struct
 import zlib
 from pathlib import Path
 
 PATH = Path(__file__).with_name("protocol_frames.json")
 CHUNK_BYTES = 128
+BINARY_CHUNK_BYTES = 1024
+PROTOCOL_VERSION = "2"
 UNLOCK_CODE = "lps"
 VERSION = "lpsd 0.1.0"
 STATUS = "state=validated,used=7,excluded=0,latency_p99_ms=4.2,uptime_s=12"
@@ -63,6 +68,95 @@ def chunk_request(seq: int, payload: bytes, crc: int | None = None) -> str:
     return request("CHUNK", str(seq), base64.b64encode(payload).decode(), f"{crc:08X}")
 
 
+def cobs(block: bytes) -> bytes:
+    """Consistent Overhead Byte Stuffing: no 0x00 left in the output."""
+    out = bytearray()
+    group = bytearray()
+    for b in block:
+        if b == 0:
+            out += bytes([len(group) + 1]) + group
+            group.clear()
+            continue
+        group.append(b)
+        if len(group) == 254:
+            out += b"\xff" + group
+            group.clear()
+    out += bytes([len(group) + 1]) + group
+    return bytes(out)
+
+
+def binary_frame(seq: int, payload: bytes, damage: bool = False, kind: bytes = b"C") -> bytes:
+    block = kind + struct.pack("<I", seq) + payload
+    block += struct.pack("<I", zlib.crc32(block))
+    if damage:  # one bit flipped on the line, after the CRC was computed
+        block = block[:9] + bytes([block[9] ^ 0x10]) + block[10:]
+    return b"\0" + cobs(block) + b"\0"
+
+
+def build_binary() -> dict:
+    """An upload in binary chunk frames, with the ways a frame goes wrong on a line."""
+    rng = random.Random(7)
+    content = bytes(rng.randrange(256) for _ in range(2 * BINARY_CHUNK_BYTES + 452))
+    content = content[:100] + bytes(300) + content[400:]  # a run of zeros: COBS at work
+    parts = [content[i : i + BINARY_CHUNK_BYTES] for i in range(0, len(content), 1024)]
+    sha = hashlib.sha256(content).hexdigest()
+    size = str(len(content))
+    ex = []
+
+    def step(name, send: bytes, expect):
+        ex.append({"name": name, "send_hex": send.hex(), "expect": expect})
+
+    b = BINARY_CHUNK_BYTES
+    step("frame while locked", binary_frame(0, parts[0]), [nak("CHUNK", 5, "LOCKED")])
+    step("unlock", request("UNLOCK", UNLOCK_CODE).encode(), [ack("UNLOCK", "300")])
+    step("frame without an upload", binary_frame(0, parts[0]), [nak("CHUNK", 9, "NO_UPLOAD")])
+    begin = request("BEGIN", "calibration", size, sha).encode()
+    step("begin offers binary chunks", begin, [ack("BEGIN", "0", str(CHUNK_BYTES), str(b))])
+    step(
+        "short chunk that is not the last",
+        binary_frame(0, parts[0][:100]),
+        [nak("CHUNK", 13, "SIZE", "0")],
+    )
+    step("frame 0", binary_frame(0, parts[0]), [ack("CHUNK", "0")])
+    step("frame ahead", binary_frame(2, parts[2]), [nak("CHUNK", 11, "SEQUENCE", "1")])
+    step("damaged frame", binary_frame(1, parts[1], damage=True), [nak("ERR", 1, "CHECKSUM")])
+    cut = binary_frame(1, parts[1])[:-400]
+    step(
+        "frame cut short: it and the next frame are lost",
+        cut + binary_frame(1, parts[1]),
+        [nak("ERR", 2, "MALFORMED")],  # its last COBS group runs past the end
+    )
+    step("frame 1, resynchronised", binary_frame(1, parts[1]), [ack("CHUNK", "1")])
+    step(
+        "a text chunk in a binary upload",
+        chunk_request(2, parts[2][:CHUNK_BYTES]).encode(),
+        [nak("CHUNK", 2, "MALFORMED", "binary")],
+    )
+    step(
+        "unknown frame type",
+        binary_frame(2, parts[2], kind=b"X"),
+        [nak("ERR", 4, "UNKNOWN_COMMAND")],
+    )
+    step("not COBS", b"\0\x09abc\0", [nak("ERR", 2, "MALFORMED")])
+    step("oversize frame", b"\0" + b"\x01" * 2000 + b"\0", [nak("ERR", 3, "TOO_LONG")])
+    step(
+        "frame 2 and a request right behind it",
+        binary_frame(2, parts[2]) + request("VERSION").encode(),
+        [ack("CHUNK", "2"), ack("VERSION", VERSION, PROTOCOL_VERSION)],
+    )
+    step("repeated frame", binary_frame(1, parts[1]), [ack("CHUNK", "1")])
+    step("resume", begin, [ack("BEGIN", "3", str(CHUNK_BYTES), str(b))])
+    step("commit", request("COMMIT").encode(), [ack("COMMIT", "calibration", size)])
+    return {
+        "kind": "calibration",
+        "size": len(content),
+        "sha256": sha,
+        "content_base64": base64.b64encode(content).decode(),
+        "chunk_bytes": b,
+        "exchanges": ex,
+    }
+
+
 def build() -> dict:
     sha = hashlib.sha256(MAP_FILE).hexdigest()
     parts = chunks(MAP_FILE)
@@ -75,7 +169,7 @@ def build() -> dict:
         t_s = ex[-1]["t_s"] if t_s is None and ex else (t_s or 0.0)
         ex.append({"name": name, "t_s": t_s, "send": send, "expect": expect})
 
-    step("version", request("VERSION"), ack("VERSION", VERSION, "1"))
+    step("version", request("VERSION"), ack("VERSION", VERSION, PROTOCOL_VERSION))
     step("status", request("STATUS"), ack("STATUS", STATUS))
     step("get", request("GET", "output.rate_hz"), ack("GET", "output.rate_hz", "10"))
     step("get unknown", request("GET", "no.such"), nak("GET", 7, "UNKNOWN_PARAM", "no.such"))
@@ -93,7 +187,12 @@ def build() -> dict:
     step("begin bad kind", request("BEGIN", "kernel", size, sha), nak("BEGIN", 16, "BAD_KIND"))
     step("begin bad sha", request("BEGIN", "map", size, "12ab"), nak("BEGIN", 2, "MALFORMED"))
     step("chunk before begin", chunk_request(0, parts[0]), nak("CHUNK", 9, "NO_UPLOAD"))
-    step("begin", request("BEGIN", "map", size, sha), ack("BEGIN", "0", str(CHUNK_BYTES)), 2.0)
+    step(
+        "begin",
+        request("BEGIN", "map", size, sha),
+        ack("BEGIN", "0", str(CHUNK_BYTES), str(BINARY_CHUNK_BYTES)),
+        2.0,
+    )
     step("chunk 0", chunk_request(0, parts[0]), ack("CHUNK", "0"))
     step("chunk out of order", chunk_request(2, parts[2]), nak("CHUNK", 11, "SEQUENCE", "1"))
     step(
@@ -107,7 +206,12 @@ def build() -> dict:
         request("BEGIN", "config", "10", sha),
         nak("BEGIN", 10, "BUSY", "map"),
     )
-    step("resume: same begin", request("BEGIN", "map", size, sha), ack("BEGIN", "2", "128"), 60.0)
+    step(
+        "resume: same begin",
+        request("BEGIN", "map", size, sha),
+        ack("BEGIN", "2", "128", "1024"),
+        60.0,
+    )
     step(
         "repeated chunk is acknowledged, not written", chunk_request(1, parts[1]), ack("CHUNK", "1")
     )
@@ -117,11 +221,19 @@ def build() -> dict:
     step("commit", request("COMMIT"), ack("COMMIT", "map", size))
     step("commit again", request("COMMIT"), nak("COMMIT", 9, "NO_UPLOAD"))
     wrong = hashlib.sha256(b"something else").hexdigest()
-    step("begin with a wrong sha", request("BEGIN", "map", size, wrong), ack("BEGIN", "0", "128"))
+    step(
+        "begin with a wrong sha",
+        request("BEGIN", "map", size, wrong),
+        ack("BEGIN", "0", "128", "1024"),
+    )
     for i, p in enumerate(parts):
         step(f"wrong-sha chunk {i}", chunk_request(i, p), ack("CHUNK", str(i)))
     step("commit refuses the wrong sha", request("COMMIT"), nak("COMMIT", 14, "SHA256"))
-    step("begin to abort", request("BEGIN", "calibration", "5", sha), ack("BEGIN", "0", "128"))
+    step(
+        "begin to abort",
+        request("BEGIN", "calibration", "5", sha),
+        ack("BEGIN", "0", "128", "1024"),
+    )
     step("abort", request("ABORT"), ack("ABORT", "ABORTED"))
     step("abort when idle", request("ABORT"), ack("ABORT", "IDLE"))
     step(
@@ -146,7 +258,7 @@ def build() -> dict:
         {
             "name": "lowercase checksum is accepted",
             "send": good.lower().replace("plpsc", "PLPSC").replace("version", "VERSION"),
-            "expect": [ack("VERSION", VERSION, "1")],
+            "expect": [ack("VERSION", VERSION, PROTOCOL_VERSION)],
         },
         {
             "name": "no checksum",
@@ -161,12 +273,12 @@ def build() -> dict:
         {
             "name": "binary garbage, then a request",
             "send_hex": (bytes(range(256)) + b"\xff\x00$$\x01" + good.encode()).hex(),
-            "expect": [ack("VERSION", VERSION, "1")],
+            "expect": [ack("VERSION", VERSION, PROTOCOL_VERSION)],
         },
         {
             "name": "a cut-short request, then a request",
             "send": "$PLPSC,STAT" + good,
-            "expect": [ack("VERSION", VERSION, "1")],
+            "expect": [ack("VERSION", VERSION, PROTOCOL_VERSION)],
         },
         {
             "name": "NMEA traffic is ignored",
@@ -181,7 +293,7 @@ def build() -> dict:
         {
             "name": "LF alone ends a line",
             "send": good.replace("\r\n", "\n"),
-            "expect": [ack("VERSION", VERSION, "1")],
+            "expect": [ack("VERSION", VERSION, PROTOCOL_VERSION)],
         },
         {
             "name": "too many fields",
@@ -203,6 +315,7 @@ def build() -> dict:
         },
         "exchanges": ex,
         "bad_input": bad_input,
+        "binary": build_binary(),
     }
 
 

@@ -144,6 +144,31 @@ void MaintenanceServer::drop_upload() {
 }
 
 std::string_view MaintenanceServer::feed(std::uint8_t byte, std::int64_t now_ns) {
+  if (in_frame_ && now_ns - frame_last_ns_ > kFrameGapNs) {
+    in_frame_ = false;  // cut short (its closing 0x00 was lost): this byte starts afresh
+    ++frames_expired_;
+  }
+  if (in_frame_) {
+    frame_last_ns_ = now_ns;
+    if (byte != kFrameDelimiter) {
+      if (frame_len_ < frame_.size())
+        frame_[frame_len_++] = byte;
+      else
+        frame_overflow_ = true;
+      return {};
+    }
+    if (frame_len_ == 0 && !frame_overflow_) return {};  // back-to-back delimiters: no frame
+    in_frame_ = false;
+    return binary_frame(now_ns);
+  }
+  if (byte == kFrameDelimiter) {  // never inside a sentence: a binary frame starts
+    parser_.reset();
+    in_frame_ = true;
+    frame_overflow_ = false;
+    frame_len_ = 0;
+    frame_last_ns_ = now_ns;
+    return {};
+  }
   const ParseEvent e = parser_.feed(byte);
   if (e == ParseEvent::kNone) return {};
   if (e == ParseEvent::kSentence) return handle(parser_.body(), now_ns);
@@ -253,16 +278,17 @@ std::string_view MaintenanceServer::upload_begin(std::span<const std::string_vie
   const auto sha = parse_sha256_hex(f[2]);
   if (!sha) return nak(cmd, Reason::kMalformed);
   if (*size == 0 || *size > store_.config().max_bytes) return nak(cmd, Reason::kSize);
-  char next[16], max_chunk[8];
+  char next[16], max_chunk[8], max_binary[8];
   auto fmt = [](char* b, std::size_t cap, std::uint64_t v) {
     const auto r = std::to_chars(b, b + cap, v);
     return std::string_view(b, static_cast<std::size_t>(r.ptr - b));
   };
   const std::string_view max_chunk_text = fmt(max_chunk, sizeof max_chunk, kMaxChunkBytes);
+  const std::string_view max_binary_text = fmt(max_binary, sizeof max_binary, kMaxBinaryChunkBytes);
   if (upload_) {
     if (upload_->kind == *kind && upload_->size == *size && upload_->sha == *sha) {
       unlocked_at_ns_ = now_ns;  // resume: the same file, continue after the last ACKed chunk
-      return ack(cmd, {fmt(next, sizeof next, upload_->next_seq), max_chunk_text});
+      return ack(cmd, {fmt(next, sizeof next, upload_->next_seq), max_chunk_text, max_binary_text});
     }
     return nak(cmd, Reason::kBusy, to_string(upload_->kind));
   }
@@ -277,7 +303,7 @@ std::string_view MaintenanceServer::upload_begin(std::span<const std::string_vie
   upload_->size = *size;
   upload_->sha = *sha;
   unlocked_at_ns_ = now_ns;
-  return ack(cmd, {"0", max_chunk_text});
+  return ack(cmd, {"0", max_chunk_text, max_binary_text});
 }
 
 std::string_view MaintenanceServer::upload_chunk(std::span<const std::string_view> f,
@@ -288,32 +314,84 @@ std::string_view MaintenanceServer::upload_chunk(std::span<const std::string_vie
   const auto seq = parse_unsigned<std::uint32_t>(f[0]);
   const auto crc = parse_hex32(f[2]);
   if (!seq || !crc || f[1].empty()) return nak(cmd, Reason::kMalformed);
-  char num[16];
-  const auto num_text = [&num](std::uint64_t v) {
-    const auto r = std::to_chars(num, num + sizeof num, v);
-    return std::string_view(num, static_cast<std::size_t>(r.ptr - num));
-  };
-  if (*seq < upload_->next_seq) {
-    // Already written (its ACK was lost): acknowledge again, write nothing.
-    unlocked_at_ns_ = now_ns;
-    return ack(cmd, {f[0]});
-  }
-  if (*seq > upload_->next_seq) return nak(cmd, Reason::kSequence, num_text(upload_->next_seq));
+  // Order and duplicates first (a re-sent old chunk is acknowledged without decoding it), then
+  // the payload; accept_chunk() checks framing, size and writes.
+  if (*seq != upload_->next_seq) return accept_chunk(*seq, {}, UploadState::Framing::kText, now_ns);
   const auto len = base64_decode(f[1], chunk_);
   if (!len || *len == 0) return nak(cmd, Reason::kMalformed);
   const std::span<const std::uint8_t> data(chunk_.data(), *len);
-  if (crc32(data) != *crc) return nak(cmd, Reason::kChunkCrc, num_text(upload_->next_seq));
-  if (upload_->received + *len > upload_->size) return nak(cmd, Reason::kSize);
+  if (crc32(data) != *crc) {
+    char num[16];
+    const auto r = std::to_chars(num, num + sizeof num, upload_->next_seq);
+    return nak(cmd, Reason::kChunkCrc,
+               std::string_view(num, static_cast<std::size_t>(r.ptr - num)));
+  }
+  return accept_chunk(*seq, data, UploadState::Framing::kText, now_ns);
+}
+
+std::string_view MaintenanceServer::binary_frame(std::int64_t now_ns) {
+  // A damaged frame names no trustworthy chunk number: during an upload it is refused like a
+  // damaged sentence (command ERR) so the host sends it again at once; otherwise it is line
+  // noise with zero bytes in it, and stays unanswered like any other traffic.
+  const auto refuse = [this](Reason why) { return upload_ ? nak("ERR", why) : std::string_view{}; };
+  if (frame_overflow_) return refuse(Reason::kTooLong);
+  const auto len = cobs_decode(std::span<const std::uint8_t>(frame_.data(), frame_len_), frame_);
+  if (!len) return refuse(Reason::kMalformed);
+  ChunkFrame frame;
+  switch (parse_chunk_frame(std::span<const std::uint8_t>(frame_.data(), *len), frame)) {
+    case ChunkFrameError::kNone:
+      break;
+    case ChunkFrameError::kCrc:
+      return refuse(Reason::kChecksum);
+    case ChunkFrameError::kType:
+      return refuse(Reason::kUnknownCommand);
+    case ChunkFrameError::kShort:
+      return refuse(Reason::kMalformed);
+  }
+  constexpr std::string_view cmd = "CHUNK";
+  if (!unlocked(now_ns)) return nak(cmd, Reason::kLocked);
+  if (!upload_) return nak(cmd, Reason::kNoUpload);
+  return accept_chunk(frame.seq, frame.payload, UploadState::Framing::kBinary, now_ns);
+}
+
+std::string_view MaintenanceServer::accept_chunk(std::uint32_t seq,
+                                                 std::span<const std::uint8_t> data,
+                                                 UploadState::Framing framing,
+                                                 std::int64_t now_ns) {
+  constexpr std::string_view cmd = "CHUNK";
+  char seq_buf[16], num[16];
+  const auto text = [](char* b, std::size_t cap, std::uint64_t v) {
+    const auto r = std::to_chars(b, b + cap, v);
+    return std::string_view(b, static_cast<std::size_t>(r.ptr - b));
+  };
+  const std::string_view seq_text = text(seq_buf, sizeof seq_buf, seq);
+  if (upload_->framing != UploadState::Framing::kUnset && upload_->framing != framing)
+    return nak(cmd, Reason::kMalformed,
+               upload_->framing == UploadState::Framing::kText ? "text" : "binary");
+  if (seq < upload_->next_seq) {
+    // Already written (its ACK was lost): acknowledge again, write nothing.
+    unlocked_at_ns_ = now_ns;
+    return ack(cmd, {seq_text});
+  }
+  if (seq > upload_->next_seq)
+    return nak(cmd, Reason::kSequence, text(num, sizeof num, upload_->next_seq));
+  const std::size_t chunk_bytes =
+      framing == UploadState::Framing::kText ? kMaxChunkBytes : kMaxBinaryChunkBytes;
+  if (upload_->received + data.size() > upload_->size) return nak(cmd, Reason::kSize);
+  // Every chunk but the last is full: chunk numbers then always mean the same file offsets.
+  if (data.size() != chunk_bytes && upload_->received + data.size() != upload_->size)
+    return nak(cmd, Reason::kSize, text(num, sizeof num, upload_->received));
   const StoreError e = store_.append(data);
   if (e != StoreError::kNone) {
     drop_upload();  // the staging file is in an unknown state: start again
     return nak(cmd, Reason::kStore, to_string(e));
   }
+  upload_->framing = framing;
   upload_->running.update(data);
-  upload_->received += *len;
+  upload_->received += data.size();
   ++upload_->next_seq;
   unlocked_at_ns_ = now_ns;
-  return ack(cmd, {f[0]});
+  return ack(cmd, {seq_text});
 }
 
 std::string_view MaintenanceServer::upload_commit(std::int64_t now_ns) {

@@ -4,10 +4,11 @@
 // request gets exactly one reply, ACK or NAK with a reason code (docs/protocol.md, "Configuration
 // and maintenance protocol"; frames in tests/vectors/protocol_frames.json). Writes (SET, BEGIN,
 // CHUNK, COMMIT, ROLLBACK) need UNLOCK first. An upload is BEGIN (kind, size, SHA-256), CHUNKs in
-// sequence (base64 payload, CRC-32), COMMIT; a repeated BEGIN with the same file resumes after the
-// last acknowledged chunk; the file becomes current only at COMMIT, atomically (FileStore).
-// Pure apart from the FileStore it is given; the caller feeds bytes and writes the replies.
-// No allocation per byte or per request: replies go to a fixed buffer.
+// sequence (base64 payload in a sentence, or raw in a binary COBS frame; CRC-32), COMMIT; a
+// repeated BEGIN with the same file resumes after the last acknowledged chunk; the file becomes
+// current only at COMMIT, atomically (FileStore). Pure apart from the FileStore it is given; the
+// caller feeds bytes and writes the replies. No allocation per byte or per request: replies go to a
+// fixed buffer.
 #pragma once
 
 #include <array>
@@ -18,13 +19,15 @@
 #include <string>
 #include <string_view>
 
+#include "protocol/binary_frame.hpp"
 #include "protocol/file_store.hpp"
 #include "protocol/sentence_parser.hpp"
 #include "protocol/sha256.hpp"
 
 namespace lps::protocol {
 
-inline constexpr int kProtocolVersion = 1;
+// 2: BEGIN's ACK offers binary chunk frames (binary_frame.hpp) as a third field.
+inline constexpr int kProtocolVersion = 2;
 inline constexpr std::size_t kMaxChunkBytes = 128;  // 172 base64 characters: a 210-byte sentence
 
 enum class Reason : std::uint8_t {
@@ -84,6 +87,9 @@ struct UploadState {
   std::uint32_t next_seq = 0;  // the next chunk expected; all before it are written and ACKed
   std::uint64_t received = 0;
   Sha256 running;  // over the bytes written so far
+  // Fixed by the first chunk: text (base64, kMaxChunkBytes) or binary (kMaxBinaryChunkBytes).
+  // Chunk numbers count chunks of that size, so a host may not switch framing mid-upload.
+  enum class Framing : std::uint8_t { kUnset, kText, kBinary } framing = Framing::kUnset;
 };
 
 class MaintenanceServer {
@@ -94,6 +100,7 @@ class MaintenanceServer {
 
   // Feeds one received byte. Returns a complete reply sentence ("$PLPSA,...*HH\r\n") to send, or
   // an empty view. Sentences other than $PLPSC (e.g. NMEA traffic) are ignored without a reply.
+  // A 0x00 byte starts (and the next one ends) a binary chunk frame, answered like a CHUNK.
   std::string_view feed(std::uint8_t byte, std::int64_t now_ns);
 
   // Handles one sentence body (between '$' and '*'), for tests and other transports.
@@ -103,12 +110,17 @@ class MaintenanceServer {
   const SentenceParser& parser() const { return parser_; }
   bool upload_in_progress() const { return upload_.has_value(); }
   std::uint32_t next_chunk() const { return upload_ ? upload_->next_seq : 0; }
+  // Binary frames dropped because their bytes stopped coming (kFrameGapNs).
+  std::uint64_t frames_expired() const { return frames_expired_; }
 
  private:
   std::string_view ack(std::string_view command, std::initializer_list<std::string_view> fields);
   std::string_view nak(std::string_view command, Reason reason, std::string_view detail = {});
   std::string_view upload_begin(std::span<const std::string_view> f, std::int64_t now_ns);
   std::string_view upload_chunk(std::span<const std::string_view> f, std::int64_t now_ns);
+  std::string_view binary_frame(std::int64_t now_ns);
+  std::string_view accept_chunk(std::uint32_t seq, std::span<const std::uint8_t> data,
+                                UploadState::Framing framing, std::int64_t now_ns);
   std::string_view upload_commit(std::int64_t now_ns);
   void drop_upload();
 
@@ -121,6 +133,13 @@ class MaintenanceServer {
   std::array<char, kReplyBytes> reply_{};
   std::array<char, 200> scratch_{};
   std::array<std::uint8_t, kMaxChunkBytes> chunk_{};
+  // A binary frame being received: COBS bytes between two 0x00, decoded in place.
+  bool in_frame_ = false;
+  bool frame_overflow_ = false;
+  std::size_t frame_len_ = 0;
+  std::int64_t frame_last_ns_ = 0;  // when its last byte came
+  std::uint64_t frames_expired_ = 0;
+  std::array<std::uint8_t, kMaxChunkFrameEncoded> frame_{};
 };
 
 }  // namespace lps::protocol

@@ -3,4 +3,5 @@
 # tests/vectors/protocol_frames.json.
 lps_add_test(test_protocol
   SOURCES sentence_parser_test.cpp sha256_test.cpp file_store_test.cpp maintenance_test.cpp
+          binary_frame_test.cpp
   LIBS lps_protocol nlohmann_json::nlohmann_json)

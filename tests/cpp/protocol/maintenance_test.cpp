@@ -199,7 +199,7 @@ TEST(Maintenance, UploadInterruptedAtRandomPointsChangesNothing) {
   for (std::size_t i = 0; i < chunks.size() / 2; ++i) send(server, chunks[i], 0);
   const auto resumed = send(server, begin, 0);
   ASSERT_EQ(resumed.size(), 1u);
-  EXPECT_NE(resumed[0].find(",ACK," + std::to_string(chunks.size() / 2) + ",128*"),
+  EXPECT_NE(resumed[0].find(",ACK," + std::to_string(chunks.size() / 2) + ",128,1024*"),
             std::string::npos)
       << resumed[0];
   for (std::size_t i = chunks.size() / 2; i < chunks.size(); ++i) send(server, chunks[i], 0);
