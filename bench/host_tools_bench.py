@@ -8,9 +8,12 @@ them as a user would; every logged sentence's checksum is verified and the seque
 gaps: lost and corrupted sentences are counted.
 
 Flashing: `lps.device.upload` of a valid N-MB beacon map (padded with comment lines) into lpsd
-(`--pty`, `--store`), then COMMIT. On a pty the baud rate is nominal, so both the wall time and
-the protocol's byte ratio are reported against the line-rate time of the raw file at 10 bits per
-byte: the ratio the same upload would take on a real 921600-baud UART, if the unit keeps up.
+(`--pty`, `--store`), then COMMIT. On a pty the baud rate is nominal, so the host talks to lpsd
+through a relay that passes bytes each way at the line rate (10 bits a byte, every byte's line
+time accrued against an absolute clock, in pieces of at most 64 bytes): a 921600-baud UART pair,
+so replies wait behind the NMEA stream as on the real line. Reported: the wall time against the
+line-rate time of the raw file (the target), and the protocol's wire bytes per file byte, for
+binary chunk frames (protocol 2) and, with --text-too, for base64 CHUNK sentences.
 """
 
 from __future__ import annotations
@@ -18,6 +21,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import select
 import subprocess
 import sys
 import tempfile
@@ -129,7 +133,65 @@ def bench_log(seconds: float, lps: Path) -> dict:
     }
 
 
-def bench_flash(megabytes: float, lpsd: Path) -> dict:
+class PacedLink:
+    """Two ptys joined at a line rate, both ways: `path` is the host's end, `device` lpsd's."""
+
+    PIECE = 64  # bytes a time: 0.7 ms of line at 921600 baud
+
+    def __init__(self, device: str, bytes_per_s: float):
+        self.rate = bytes_per_s
+        self.master, self._slave = os.openpty()
+        tty.setraw(self._slave)
+        self.path = os.ttyname(self._slave)
+        self.dev = os.open(device, os.O_RDWR | os.O_NOCTTY)
+        tty.setraw(self.dev)
+        self.stop = threading.Event()
+        self.threads = [
+            threading.Thread(target=self._forward, args=(self.master, self.dev), daemon=True),
+            threading.Thread(target=self._forward, args=(self.dev, self.master), daemon=True),
+        ]
+        for t in self.threads:
+            t.start()
+
+    def _forward(self, src: int, dst: int) -> None:
+        # Bytes already waiting when the line frees up were queued while it was busy: they go
+        # out back to back (line_free advances by their line time alone, so the relay's own
+        # sleep overshoot is not charged to the protocol); after an idle line, from now.
+        os.set_blocking(src, False)
+        line_free = time.monotonic()  # when the line has sent everything queued so far
+        while not self.stop.is_set():
+            try:
+                data = os.read(src, self.PIECE)
+            except BlockingIOError:
+                r, _, _ = select.select([src], [], [], 0.01)
+                line_free = max(line_free, time.monotonic())
+                continue
+            except OSError:
+                return
+            line_free += len(data) / self.rate
+            delay = line_free - time.monotonic()
+            if delay > 0:
+                time.sleep(delay)
+            view = memoryview(data)
+            while view:
+                try:
+                    view = view[os.write(dst, view) :]
+                except BlockingIOError:
+                    time.sleep(0.001)
+                except OSError:
+                    return
+
+    def close(self) -> None:
+        self.stop.set()
+        for t in self.threads:
+            t.join(timeout=2)
+        for fd in (self.master, self._slave, self.dev):
+            os.close(fd)
+
+
+def bench_flash(
+    megabytes: float, lpsd: Path, binary: bool = True, window_bytes: int | None = None
+) -> dict:
     sys.path.insert(0, str(ROOT / "host"))
     import random
 
@@ -158,17 +220,23 @@ def bench_flash(megabytes: float, lpsd: Path) -> dict:
         try:
             while not link.exists():
                 time.sleep(0.05)
-            with device.open_port(str(link), BAUD) as dev:
-                device.unlock(dev)
-                t0 = time.monotonic()
-                result = device.upload(dev, "map", data)
-                wall = time.monotonic() - t0
+            paced = PacedLink(str(link), BYTES_PER_S)
+            try:
+                with device.open_port(paced.path, BAUD) as dev:
+                    device.unlock(dev)
+                    t0 = time.monotonic()
+                    kw = {"window_bytes": window_bytes} if window_bytes else {}
+                    result = device.upload(dev, "map", data, binary=binary, **kw)
+                    wall = time.monotonic() - t0
+            finally:
+                paced.close()
             same = (store / "beacon_map.yaml").read_bytes() == data
         finally:
             proc.terminate()
             proc.wait(timeout=10)
     line_rate_s = len(data) / BYTES_PER_S
     return {
+        "framing": "binary" if binary else "text",
         "bytes": len(data),
         "committed_and_equal": same,
         "wall_s": round(wall, 2),
@@ -186,6 +254,7 @@ def main() -> int:
     parser.add_argument("--build", default=os.environ.get("LPS_BUILD_DIR", str(ROOT / "build")))
     parser.add_argument("--log-seconds", type=float, default=10.0)
     parser.add_argument("--flash-mb", type=float, default=10.0)
+    parser.add_argument("--text-too", action="store_true", help="also flash with base64 chunks")
     args = parser.parse_args()
     lps = Path(sys.executable).parent / "lps"
     log = bench_log(args.log_seconds, lps)
@@ -194,12 +263,14 @@ def main() -> int:
     if not lpsd.exists():
         print(f"flash: {lpsd} is missing (build it, or give --build)")
         return 1
-    flash = bench_flash(args.flash_mb, lpsd)
-    print(f"flash {args.flash_mb:g} MB to lpsd at 921600 baud:", json.dumps(flash))
-    print(
-        f"flash ratio to line rate: wire bytes {flash['wire_ratio']:.2f}x (target <= 1.3x), "
-        f"wall time on this pty {flash['wall_ratio']:.2f}x"
-    )
+    for binary in (True, False) if args.text_too else (True,):
+        flash = bench_flash(args.flash_mb, lpsd, binary)
+        print(f"flash {args.flash_mb:g} MB to lpsd at 921600 baud:", json.dumps(flash))
+        print(
+            f"flash ({flash['framing']} chunks) through a 921600-baud paced link: wall time "
+            f"{flash['wall_ratio']:.3f}x the line-rate time of the file (target <= 1.3x); "
+            f"wire bytes {flash['wire_ratio']:.3f}x"
+        )
     return 0
 
 

@@ -11,7 +11,7 @@ timed "$build/bench/bench_resect"
 run "$build/bench/bench_resect_success"
 timed "$build/bench/bench_detect"
 run bash bench/beacond_lateness.sh "$build" 10
-run .venv/bin/python bench/host_tools_bench.py --build "$build" --log-seconds "${BENCH_LOG_SECONDS:-10}" --flash-mb "${BENCH_FLASH_MB:-10}"
+run .venv/bin/python bench/host_tools_bench.py --build "$build" --log-seconds "${BENCH_LOG_SECONDS:-10}" --flash-mb "${BENCH_FLASH_MB:-10}" --text-too
 run .venv/bin/python bench/lpsd_bench.py --build "$build" --seconds "${BENCH_LPSD_SECONDS:-60}"
 run .venv/bin/python bench/calibrate_bench.py --build "$build" --views "${BENCH_CALIB_VIEWS:-15}"
 run .venv/bin/python bench/field_calibrate_bench.py --build "$build" --seconds "${BENCH_FIELD_SECONDS:-300}"

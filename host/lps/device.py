@@ -8,15 +8,18 @@ device path, a pty, `loop://` or `socket://` all work. The protocol is docs/prot
 The port also carries lpsd's NMEA output: reading skips every line that is not a `$PLPSA` reply
 (NMEA, garbage, cut-off lines), so requests work on a live stream. Each request is retried on
 silence or a damaged frame; a NAK raises `DeviceNak` (an `LpsError` with the code, reason and
-detail) carrying a hint. Uploads keep up to `window` chunks in flight (replies come in order, one
-per request), go back to the chunk the device expects after a refusal, and resynchronise with a
-repeated BEGIN (the protocol's resume) after silence or a reconnect.
+detail) carrying a hint. Uploads send binary chunk frames (COBS, 1024 bytes, ~1.5 % overhead) when
+the device's BEGIN offers them (protocol 2) and base64 CHUNK sentences otherwise; they keep about
+`window_bytes` in flight (replies come in order, one per request), go back to the chunk the device
+expects after a refusal, and resynchronise with a repeated BEGIN (the protocol's resume) after
+silence or a reconnect.
 """
 
 from __future__ import annotations
 
 import base64
 import hashlib
+import struct
 import time
 import weakref
 import zlib
@@ -35,10 +38,13 @@ STORE_FILES = {
     "firmware": "lpsd",
 }
 MAX_CHUNK_BYTES = 128
+MAX_BINARY_CHUNK_BYTES = 1024
 MAX_LINE_BYTES = 256
 DEFAULT_TIMEOUT_S = 2.0
 DEFAULT_RETRIES = 3
-DEFAULT_WINDOW = 16  # chunks in flight: ~3.4 kB, below a UART driver's 4 kB receive buffer
+# Bytes in flight: below a UART driver's 4 kB receive buffer, and at 921600 baud 37 ms of line
+# time, which covers the unit's reply latency (it serves the link between frames).
+DEFAULT_WINDOW_BYTES = 3400
 DEFAULT_UNLOCK_CODE = "lps"
 _FORBIDDEN = set(",*$!\\^~")
 _POLL_S = 0.05
@@ -432,17 +438,50 @@ def chunk_frame(seq: int, payload: bytes) -> bytes:
     )
 
 
+def cobs_encode(block: bytes) -> bytes:
+    """Consistent Overhead Byte Stuffing (Cheshire & Baker 1999): the block without any 0x00."""
+    out = bytearray()
+    group = bytearray()
+    for b in block:
+        if b == 0:
+            out.append(len(group) + 1)
+            out += group
+            group.clear()
+            continue
+        group.append(b)
+        if len(group) == 254:
+            out.append(0xFF)
+            out += group
+            group.clear()
+    out.append(len(group) + 1)
+    out += group
+    return bytes(out)
+
+
+def binary_chunk_frame(seq: int, payload: bytes) -> bytes:
+    """0x00 COBS('C' seq:u32le payload crc32:u32le) 0x00 (docs/protocol.md, "Binary chunks")."""
+    if not 0 < len(payload) <= MAX_BINARY_CHUNK_BYTES:
+        raise ValueError(f"a binary chunk carries 1..{MAX_BINARY_CHUNK_BYTES} bytes")
+    block = b"C" + struct.pack("<I", seq) + payload
+    return b"\0" + cobs_encode(block + struct.pack("<I", zlib.crc32(block))) + b"\0"
+
+
 def upload(
     dev: Any,
     kind: str,
     data: bytes,
     progress: Callable[[int, int], None] | None = None,
-    window: int = DEFAULT_WINDOW,
+    window: int | None = None,
     timeout: float = DEFAULT_TIMEOUT_S,
     retries: int = DEFAULT_RETRIES,
     commit_after: bool = True,
+    binary: bool = True,
+    window_bytes: int = DEFAULT_WINDOW_BYTES,
 ) -> UploadResult:
     """Uploads `data` as `kind` and commits it; the device must be unlocked.
+
+    Binary chunk frames are used when the device offers them and `binary` is true; `window`
+    chunks (default: as many as fit in `window_bytes`, at least one) are kept in flight.
 
     BEGIN answers the next chunk the device expects, so calling this again with the same file
     after a dropped connection (on the reopened port) resumes where the device stopped. The file
@@ -458,19 +497,33 @@ def upload(
     kw = {"timeout": timeout, "retries": retries}
     wire = 0
 
-    def begin() -> tuple[int, int]:
+    def begin() -> tuple[int, int, int]:
         nonlocal wire
         wire += len(encode_request("BEGIN", kind, size, sha))
         reply = request(dev, "BEGIN", kind, size, sha, **kw)
         try:
-            return int(reply.fields[0]), int(reply.fields[1])
+            max_binary = int(reply.fields[2]) if len(reply.fields) > 2 else 0
+            return int(reply.fields[0]), int(reply.fields[1]), max_binary
         except (IndexError, ValueError):
             raise LpsError(f"BEGIN answered {reply.fields!r}", "is this lpsd?") from None
 
-    next_seq, max_chunk = begin()
-    chunk = min(MAX_CHUNK_BYTES, max_chunk)
+    next_seq, max_chunk, max_binary = begin()
+    binary = binary and max_binary > 0
+    if binary:
+        # The device numbers chunks of the size it offers: every chunk but the last is full.
+        chunk = max_binary
+        if chunk > MAX_BINARY_CHUNK_BYTES:
+            raise LpsError(f"the device offers binary chunks of {chunk} bytes", "update lps")
+        make_frame = binary_chunk_frame
+    else:
+        chunk = max_chunk
+        if chunk > MAX_CHUNK_BYTES:
+            raise LpsError(f"the device offers chunks of {chunk} bytes", "update lps")
+        make_frame = chunk_frame
     if chunk <= 0:
-        raise LpsError(f"the device offers chunks of {max_chunk} bytes", "is this lpsd?")
+        raise LpsError(f"the device offers chunks of {chunk} bytes", "is this lpsd?")
+    if window is None:
+        window = window_bytes // len(make_frame(0, data[:chunk]))
     total = (size + chunk - 1) // chunk
     if next_seq > total:
         raise LpsError(f"the device expects chunk {next_seq} of {total}", "abort and flash again")
@@ -494,7 +547,7 @@ def upload(
 
     while acked < total:
         while send_next < total and len(inflight) + stale < window:
-            frame = chunk_frame(send_next, data[send_next * chunk : (send_next + 1) * chunk])
+            frame = make_frame(send_next, data[send_next * chunk : (send_next + 1) * chunk])
             _write(dev, frame)
             wire += len(frame)
             sent += 1
@@ -509,7 +562,7 @@ def upload(
             inflight.clear()
             stale = 0
             forget_pending(dev)
-            acked, _ = begin()
+            acked = begin()[0]
             send_next = acked
             continue
         before = acked

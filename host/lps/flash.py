@@ -159,7 +159,8 @@ def flash(
     progress: Callable[[int, int], None] | None = None,
     reconnect_s: float = 30.0,
     on_reconnect: Callable[[str], None] | None = None,
-    window: int = device.DEFAULT_WINDOW,
+    window: int | None = None,
+    binary: bool = True,
     **kw: Any,
 ) -> device.UploadResult:
     """Unlock, upload and commit through ports from `open_dev()`, reopening when the link drops.
@@ -172,7 +173,9 @@ def flash(
             try:
                 device.forget_pending(dev)
                 device.unlock(dev, unlock_code, **kw)
-                return device.upload(dev, kind, data, progress=progress, window=window, **kw)
+                return device.upload(
+                    dev, kind, data, progress=progress, window=window, binary=binary, **kw
+                )
             except device.LinkLost as err:
                 if on_reconnect:
                     on_reconnect(err.message)
@@ -241,7 +244,7 @@ class ProgressLine:
 
 
 def _run(args: argparse.Namespace) -> int:
-    kw = {"timeout": args.timeout, "window": args.window}
+    kw = {"timeout": args.timeout, "window": args.window, "binary": not args.text_chunks}
     if not args.port:
         raise LpsError("lps flash needs --port", "e.g. --port /dev/ttyUSB0 (or set LPS_PORT)")
 
@@ -314,7 +317,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="the unit's maintenance.unlock_code (default 'lps')",
     )
     p.add_argument("--sensor", help="calibration: the unit's sensor WxH (default: from STATUS)")
-    p.add_argument("--window", type=int, default=device.DEFAULT_WINDOW, help="chunks in flight")
+    p.add_argument(
+        "--window",
+        type=int,
+        default=None,
+        help=f"chunks in flight (default: about {device.DEFAULT_WINDOW_BYTES} bytes' worth)",
+    )
+    p.add_argument(
+        "--text-chunks",
+        action="store_true",
+        help="send base64 CHUNK sentences even when the unit takes binary frames",
+    )
     p.add_argument(
         "--reconnect-s", type=float, default=30.0, help="how long to wait for a dropped port"
     )

@@ -15,6 +15,7 @@ import hashlib
 import os
 import random
 import re
+import struct
 import threading
 import time
 import tty
@@ -22,6 +23,9 @@ import zlib
 from pathlib import Path
 
 CHUNK_BYTES = 128
+BINARY_CHUNK_BYTES = 1024
+FRAME_GAP_S = 0.1  # an open binary frame without a byte for this long was cut short
+MAX_FRAME_ENCODED = 5 + BINARY_CHUNK_BYTES + 4 + (5 + BINARY_CHUNK_BYTES + 4) // 254 + 1
 STORE_FILES = {
     "map": "beacon_map.yaml",
     "calibration": "calibration.yaml",
@@ -68,6 +72,7 @@ class FakeServer:
         status: str = "state=validated,used=7,excluded=0,latency_p99_ms=4.2,uptime_s=12",
         parameters: dict | None = None,
         max_bytes: int = 64 << 20,
+        protocol: int = 2,
     ):
         self.store = store
         self.unlock_code = unlock_code
@@ -78,6 +83,10 @@ class FakeServer:
             "output.talker": {"value": "GN", "accept": ["GN", "GP"]},
         }
         self.max_bytes = max_bytes
+        # 1: an lpsd from before binary chunk frames (BEGIN offers none, 0x00 is line noise).
+        self.protocol = protocol
+        self._frame: bytearray | None = None  # a binary chunk frame being received
+        self._frame_last_s = 0.0
         self.unlocked_at: float | None = None
         self.upload: dict | None = None
         self.files: dict[str, bytes] = {}  # without a store directory
@@ -88,7 +97,23 @@ class FakeServer:
     # -- framing
     def feed(self, data: bytes, now_s: float = 0.0) -> list[bytes]:
         out = []
+        if self._frame is not None and now_s - self._frame_last_s > FRAME_GAP_S:
+            self._frame = None  # cut short: what comes now starts afresh
+        self._frame_last_s = now_s
         for byte in data:
+            if self._frame is not None:
+                if byte != 0:
+                    self._frame.append(byte)
+                    continue
+                if self._frame:
+                    reply = self._frame_done(bytes(self._frame), now_s)
+                    self._frame = None
+                    if reply:
+                        out.append(reply)
+                continue
+            if byte == 0 and self.protocol >= 2:
+                self._frame, self._line = bytearray(), None
+                continue
             if byte == 0x24:  # '$' always starts a new sentence
                 self._line, self._too_long = bytearray(b"$"), False
                 continue
@@ -130,6 +155,31 @@ class FakeServer:
             return None
         return self.handle(body.decode("ascii"), now_s)
 
+    def _frame_done(self, encoded: bytes, now_s: float) -> bytes | None:
+        def refuse(reason: str) -> bytes | None:  # noise unless an upload is going on
+            return self._nak("ERR", reason) if self.upload else None
+
+        if len(encoded) > MAX_FRAME_ENCODED:
+            return refuse("TOO_LONG")
+        block = cobs_decode(encoded)
+        if block is None:
+            return refuse("MALFORMED")
+        if len(block) < 10:
+            return refuse("MALFORMED")
+        if zlib.crc32(block[:-4]) != struct.unpack("<I", block[-4:])[0]:
+            return refuse("CHECKSUM")
+        if block[0:1] != b"C":
+            return refuse("UNKNOWN_COMMAND")
+        if not self._unlocked(now_s):
+            return self._nak("CHUNK", "LOCKED")
+        if not self.upload:
+            return self._nak("CHUNK", "NO_UPLOAD")
+        seq = struct.unpack("<I", block[1:5])[0]
+        reply = self._accept(seq, block[5:-4], "binary")
+        if b",ACK" in reply:
+            self.unlocked_at = now_s
+        return reply
+
     # -- replies
     def _ack(self, command: str, *fields: str) -> bytes:
         return frame(",".join(("PLPSA", command, "ACK", *fields)))
@@ -166,7 +216,7 @@ class FakeServer:
         if len(args) != arity[cmd]:
             return self._nak(cmd, "MALFORMED")
         if cmd == "VERSION":
-            return self._ack(cmd, self.version, "1")
+            return self._ack(cmd, self.version, str(self.protocol))
         if cmd == "STATUS":
             return self._ack(cmd, self.status)
         if cmd == "GET":
@@ -215,7 +265,7 @@ class FakeServer:
         if self.upload:
             u = self.upload
             if (u["kind"], u["size"], u["sha"]) == (kind, size, sha.lower()):
-                return self._ack("BEGIN", str(u["next"]), str(CHUNK_BYTES))
+                return self._ack("BEGIN", str(u["next"]), *self._chunk_sizes())
             return self._nak("BEGIN", "BUSY", u["kind"])
         if size == 0 or size > self.max_bytes:
             return self._nak("BEGIN", "SIZE")
@@ -225,8 +275,14 @@ class FakeServer:
             "sha": sha.lower(),
             "next": 0,
             "data": bytearray(),
+            "framing": None,
         }
-        return self._ack("BEGIN", "0", str(CHUNK_BYTES))
+        return self._ack("BEGIN", "0", *self._chunk_sizes())
+
+    def _chunk_sizes(self) -> tuple[str, ...]:
+        if self.protocol >= 2:
+            return str(CHUNK_BYTES), str(BINARY_CHUNK_BYTES)
+        return (str(CHUNK_BYTES),)
 
     def _chunk(self, args, now_s):
         u = self.upload
@@ -235,10 +291,8 @@ class FakeServer:
         if not args[0].isdigit():
             return self._nak("CHUNK", "MALFORMED")
         seq = int(args[0])
-        if seq < u["next"]:
-            return self._ack("CHUNK", str(seq))
-        if seq > u["next"]:
-            return self._nak("CHUNK", "SEQUENCE", str(u["next"]))
+        if seq != u["next"]:
+            return self._accept(seq, b"", "text")
         try:
             payload = base64.b64decode(args[1], validate=True)
             crc = int(args[2], 16)
@@ -248,8 +302,22 @@ class FakeServer:
             return self._nak("CHUNK", "MALFORMED")
         if zlib.crc32(payload) != crc:
             return self._nak("CHUNK", "CHUNK_CRC", str(u["next"]))
+        return self._accept(seq, payload, "text")
+
+    def _accept(self, seq: int, payload: bytes, framing: str) -> bytes:
+        u = self.upload
+        if u["framing"] not in (None, framing):
+            return self._nak("CHUNK", "MALFORMED", u["framing"])
+        if seq < u["next"]:
+            return self._ack("CHUNK", str(seq))
+        if seq > u["next"]:
+            return self._nak("CHUNK", "SEQUENCE", str(u["next"]))
+        full = CHUNK_BYTES if framing == "text" else BINARY_CHUNK_BYTES
         if len(u["data"]) + len(payload) > u["size"]:
+            return self._nak("CHUNK", "SIZE")
+        if len(payload) != full and len(u["data"]) + len(payload) != u["size"]:
             return self._nak("CHUNK", "SIZE", str(len(u["data"])))
+        u["framing"] = framing
         u["data"] += payload
         u["next"] += 1
         return self._ack("CHUNK", str(seq))
@@ -301,6 +369,22 @@ class FakeServer:
             prev.unlink(missing_ok=True)
             os.link(current, prev)
         os.replace(staging, current)
+
+
+def cobs_decode(data: bytes) -> bytes | None:
+    """Consistent Overhead Byte Stuffing, decoded; None when `data` is not a valid block."""
+    out = bytearray()
+    i = 0
+    while i < len(data):
+        code = data[i]
+        i += 1
+        if code == 0 or i + code - 1 > len(data):
+            return None
+        out += data[i : i + code - 1]
+        i += code - 1
+        if code != 0xFF and i < len(data):
+            out.append(0)
+    return bytes(out) if 0 not in data else None
 
 
 def nmea_epoch(t_s: float) -> bytes:

@@ -6,6 +6,7 @@ from __future__ import annotations
 import base64
 import hashlib
 import json
+import time
 from pathlib import Path
 
 import pytest
@@ -32,7 +33,11 @@ class ServerDev:
         self.incoming = bytearray()
         self.written: list[bytes] = []
         self.fail_after_writes = fail_after_writes
-        self.now_s = 0.0
+        self._t0 = time.monotonic()
+
+    @property
+    def now_s(self) -> float:  # the server's clock: real time, as on a line
+        return time.monotonic() - self._t0
 
     @property
     def in_waiting(self) -> int:
@@ -66,7 +71,7 @@ def test_the_twin_server_passes_the_vectors(frames):
 def test_requests_are_the_vector_frames(frames):
     sent = {step["send"].encode() for step in frames["exchanges"]}
     dev = ServerDev(FakeServer())
-    assert device.version(dev) == {"lpsd": "lpsd 0.1.0", "protocol": 1}
+    assert device.version(dev) == {"lpsd": "lpsd 0.1.0", "protocol": 2}
     assert device.status(dev)["used"] == 7
     assert device.get(dev, "output.rate_hz") == "10"
     assert device.unlock(dev, "lps") == 300.0
@@ -75,12 +80,49 @@ def test_requests_are_the_vector_frames(frames):
     assert all(frame in sent for frame in dev.written), dev.written
 
 
+def test_the_twin_server_passes_the_binary_vectors(frames):
+    server = FakeServer()
+    for step in frames["binary"]["exchanges"]:
+        expect = [e.encode() for e in step["expect"]]
+        assert server.feed(bytes.fromhex(step["send_hex"])) == expect, step["name"]
+    assert server.files["calibration"] == base64.b64decode(frames["binary"]["content_base64"])
+
+
+def test_the_binary_vector_upload_is_sent_frame_for_frame(frames):
+    """Protocol 2: BEGIN offers binary frames, and the host's frames are the vectors' bytes."""
+    binary = frames["binary"]
+    content = base64.b64decode(binary["content_base64"])
+    sent = {bytes.fromhex(step["send_hex"]) for step in binary["exchanges"]}
+    dev = ServerDev(FakeServer())
+    device.unlock(dev)
+    result = device.upload(dev, "calibration", content)
+    assert result.sha256 == binary["sha256"]
+    chunks = [w for w in dev.written if w.startswith(b"\0")]
+    assert len(chunks) == (len(content) + 1023) // 1024
+    assert all(frame in sent for frame in chunks)
+    assert dev.server.files["calibration"] == content
+    # About 1.5 % overhead in the chunks, against base64 sentences' 60 %.
+    assert sum(len(c) for c in chunks) < 1.02 * len(content)
+    assert result.bytes_on_wire == sum(len(w) for w in dev.written[1:])  # all but the UNLOCK
+
+
+def test_a_protocol_1_unit_gets_text_chunks():
+    data = rng_for(5).bytes(3000)
+    dev = ServerDev(FakeServer(protocol=1))
+    device.unlock(dev)
+    result = device.upload(dev, "map", data)
+    assert dev.server.files["map"] == data
+    assert not any(w.startswith(b"\0") for w in dev.written)
+    assert result.chunks_sent == (len(data) + 127) // 128
+    assert device.version(dev)["protocol"] == 1
+
+
 def test_the_vector_upload_is_sent_chunk_for_chunk(frames):
     content = base64.b64decode(frames["file"]["content_base64"])
     sent = {step["send"].encode() for step in frames["exchanges"]}
     dev = ServerDev(FakeServer())
     device.unlock(dev)
-    result = device.upload(dev, "map", content)
+    result = device.upload(dev, "map", content, binary=False)
     assert result.sha256 == frames["file"]["sha256"] and result.resumed_from == 0
     assert all(frame in sent for frame in dev.written)
     assert dev.server.files["map"] == content
@@ -149,7 +191,7 @@ def test_busy_upload_names_the_other_kind():
 
 def test_resume_after_the_link_drops_mid_upload():
     rng = rng_for(1234)
-    data = rng.bytes(20_000)
+    data = rng.bytes(200_000)  # 196 binary chunk frames
     server = FakeServer()
     for cut in rng.integers(2, 150, size=5):
         dev = ServerDev(server, fail_after_writes=int(cut))
@@ -181,9 +223,33 @@ def test_damaged_requests_are_sent_again():
     data = rng.bytes(30_000)
     dev = Noisy(FakeServer())
     device.unlock(dev)
-    result = device.upload(dev, "firmware", data)
+    result = device.upload(dev, "firmware", data, binary=False)
     assert dev.server.files["firmware"] == data
     assert result.chunks_sent > (len(data) + 127) // 128
+
+
+def test_damaged_and_cut_binary_frames_are_sent_again():
+    """A flipped bit is an ERR CHECKSUM; a frame cut short takes the next one with it (one ERR
+    for two frames): the host goes back, or re-BEGINs after silence, and the file arrives whole."""
+    rng = rng_for(7)
+
+    class Noisy(ServerDev):
+        def write(self, data: bytes) -> int:
+            if data.startswith(b"\0") and rng.random() < 0.15:
+                damaged = bytearray(data)
+                if rng.random() < 0.5:
+                    damaged[rng.integers(1, len(data) - 1)] ^= 0x08
+                else:
+                    del damaged[rng.integers(2, len(data)) :]
+                data = bytes(damaged)
+            return super().write(data)
+
+    data = rng.bytes(60_000)
+    dev = Noisy(FakeServer())
+    device.unlock(dev)
+    result = device.upload(dev, "firmware", data, timeout=0.2, retries=20)
+    assert dev.server.files["firmware"] == data
+    assert result.chunks_sent > (len(data) + 1023) // 1024
 
 
 def test_loop_url_echoes_requests_and_times_out_with_a_hint():
@@ -200,7 +266,7 @@ def test_loop_url_echoes_requests_and_times_out_with_a_hint():
 def test_over_a_pty_with_nmea_interleaved():
     with PtyPeer(epoch_s=0.01) as peer:
         dev = device.open_port(peer.path, 921600)
-        assert device.version(dev)["protocol"] == 1
+        assert device.version(dev)["protocol"] == 2
         assert device.status(dev)["state"] == "validated"
         device.unlock(dev)
         data = rng_for(7).bytes(50_000)

@@ -138,7 +138,7 @@ class DropsAfter:
 
 def test_flash_resumes_after_the_port_drops_at_random_points(unit):
     rng = rng_for(2024)
-    data = rng.bytes(30_000)
+    data = rng.bytes(300_000)  # 293 binary chunk frames
     (unit.store / "lpsd.yaml").write_bytes(b"old: config\n")
     for cut in rng.integers(3, 200, size=4):
         opened = []
@@ -159,7 +159,7 @@ def test_flash_resumes_after_the_port_drops_at_random_points(unit):
 
 def test_an_upload_cut_off_for_good_changes_nothing(unit):
     (unit.store / "beacon_map.yaml").write_bytes(b"# the old map\n")
-    data = rng_for(8).bytes(20_000)
+    data = rng_for(8).bytes(100_000)
 
     def open_dev():
         return DropsAfter(device.open_port(unit.path), 40)

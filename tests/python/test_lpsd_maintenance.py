@@ -68,7 +68,7 @@ def lpsd(lps_bin, tmp_path):
 
 def test_status_and_parameters(lpsd):
     with lpsd.open() as dev:
-        assert device.version(dev)["protocol"] == 1
+        assert device.version(dev)["protocol"] == 2
         fields = device.status(dev)
         for key in ("state", "beacons", "latency_p50_ms", "latency_p99_ms", "epochs", "uptime_s"):
             assert key in fields, fields
@@ -221,7 +221,7 @@ def test_killing_lpsd_mid_upload_leaves_the_old_file(lps_bin, tmp_path):
 
 def test_flash_resumes_when_the_port_drops(lpsd):
     rng = rng_for(5)
-    data = padded_map(rng, 40_000)
+    data = padded_map(rng, 300_000)  # 293 binary chunk frames
     opened = []
 
     class DropsAfter:
@@ -257,7 +257,7 @@ def test_garbage_on_the_line_does_not_stop_requests(lpsd):
     with lpsd.open() as dev:
         for _ in range(5):
             dev.write(rng.bytes(300) + b"$PLPSC,STAT" + rng.bytes(50))
-            assert device.version(dev)["protocol"] == 1
+            assert device.version(dev)["protocol"] == 2
         dev.write(b"$PLPSC,VERSION*00\r\n")  # a bad checksum: lpsd answers ERR, we skip it
         assert device.status(dev)["state"]
         device.unlock(dev)
