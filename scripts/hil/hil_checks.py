@@ -245,6 +245,7 @@ def check_sim_values(steps: dict[str, Step], config_path: Path) -> list[Check]:
         and all(v == dark for off, v in during.items() if off not in lines)
         and all(after.get(line) == dark for line in lines)
         and sorted(int(c) for c in consumers) == lines
+        and "every line to its safe state" in s.output  # beacond's SIGTERM path
     )
     lit = [off for off, v in during.items() if v != dark]
     checks.append(
@@ -252,7 +253,8 @@ def check_sim_values(steps: dict[str, Step], config_path: Path) -> list[Check]:
             "gpio_steady",
             ok,
             f"steady mode: lines lit {lit} (expected {lines}), held by consumer beacond: "
-            f"{sorted(int(c) for c in consumers)}; after exit {after}",
+            f"{sorted(int(c) for c in consumers)}; after SIGTERM "
+            f"{'all dark' if after and all(v == dark for v in after.values()) else after}",
         )
     )
     return checks

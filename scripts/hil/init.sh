@@ -101,14 +101,15 @@ echo 0 >$T/tracing_on
 echo 0 >$T/events/gpio/gpio_value/enable
 step gpio_trace sh -c "grep ' gpio_value: ' $T/trace | sed -E 's/.* ([0-9]+\.[0-9]+): gpio_value: ([0-9]+) set ([01]).*/\1 \2 \3/'"
 step gpio_values_after sim_values
-# Steady mode lights every beacon; the values are read from gpio-sim while beacond holds them.
+# Steady mode lights every beacon; the values are read from gpio-sim while beacond holds them,
+# then SIGTERM must leave every line in its safe state.
 steady() {
-  beacond --config /hil/src/scripts/hil/beacond.yaml --gpio "gpiod:$CHIP" --mode steady --duration 3 \
+  beacond --config /hil/src/scripts/hil/beacond.yaml --gpio "gpiod:$CHIP" --mode steady \
     --control none &
   pid=$!
-  # beacond starts slowly under TCG: wait (up to 10 s) until it holds the lines and lights them.
+  # beacond starts slowly under TCG: wait (up to 200 polls) until it has lit the lines.
   tries=0
-  while [ $tries -lt 100 ]; do
+  while [ $tries -lt 200 ]; do
     lit=0
     for off in 17 22 23 27; do
       read -r v <"$SIMDIR/sim_gpio$off/value"
@@ -120,6 +121,7 @@ steady() {
   done
   echo "during: $(sim_values)"
   gpioinfo "$CHIP" | grep -E 'line +(17|22|23|27):'
+  kill -TERM $pid
   wait $pid
   rc=$?
   echo "after: $(sim_values)"
@@ -149,7 +151,7 @@ step udev udev_entries
 export LIBCAMERA_LOG_LEVELS='*:ERROR'
 step camera_list lps-camera-info
 step camera_capture lps-camera-info --capture "$CAPTURE_N" --camera "platform/vimc.0 Sensor B" \
-  --mode 1920x1080:8
+  --mode 960x540:8
 step camera_bad_mode lps-camera-info --capture 3 --camera "platform/vimc.0 Sensor B" \
   --mode 1456x96:8
 step camera_gtest test_source --gtest_filter='Libcamera*'

@@ -15,7 +15,7 @@ rig:
 source:
   kind: libcamera
   camera: "platform/vimc.0 Sensor B"
-  mode: [1920, 1080]
+  mode: [960, 540]
   bit_depth: 8
   frame_rate_hz: 30
 detection:
