@@ -364,7 +364,15 @@ def check_camera(steps: dict[str, Step], capture_n: int) -> list[Check]:
     )
     s = steps.get("camera_bad_mode")
     want = "has no sensor mode 1456x96 8-bit; available modes: "
-    ok = s is not None and s.rc == 1 and want in s.output and "1920x1080 8-bit" in s.output
+    # ... and leaves the camera released (an acquired camera makes libcamera complain when
+    # the manager stops).
+    ok = (
+        s is not None
+        and s.rc == 1
+        and want in s.output
+        and "1920x1080 8-bit" in s.output
+        and "Removing camera while still in use" not in s.output
+    )
     checks.append(Check("camera_bad_mode", ok, (s.output.strip() if s else "missing")[:400]))
     s = steps.get("camera_gtest")
     vimc_tests = re.findall(

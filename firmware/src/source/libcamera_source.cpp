@@ -431,7 +431,14 @@ struct LibcameraSource::Impl {
 LibcameraSource::LibcameraSource(LibcameraConfig config) : impl_(std::make_unique<Impl>()) {
   config.validate();
   impl_->config = std::move(config);
-  impl_->open_camera();
+  try {
+    impl_->open_camera();
+  } catch (...) {
+    // No destructor runs for a constructor that throws: release the camera here, or it stays
+    // acquired until the camera manager stops (libcamera: "Removing camera while still in use").
+    impl_->close_camera();
+    throw;
+  }
 }
 
 LibcameraSource::~LibcameraSource() {
