@@ -24,7 +24,7 @@ from pathlib import Path
 
 CHUNK_BYTES = 128
 BINARY_CHUNK_BYTES = 1024
-FRAME_GAP_S = 0.1  # an open binary frame without a byte for this long was cut short
+FRAME_GAP_S = 0.5  # an open binary frame without a byte for this long was cut short
 MAX_FRAME_ENCODED = 5 + BINARY_CHUNK_BYTES + 4 + (5 + BINARY_CHUNK_BYTES + 4) // 254 + 1
 STORE_FILES = {
     "map": "beacon_map.yaml",
@@ -102,8 +102,14 @@ class FakeServer:
         self._frame_last_s = now_s
         for byte in data:
             if self._frame is not None:
-                if byte != 0:
+                if byte != 0 and len(self._frame) < MAX_FRAME_ENCODED:
                     self._frame.append(byte)
+                    continue
+                if byte != 0:  # longer than any frame: back to sentences at once
+                    reply = self._frame_done(bytes(self._frame) + b"\x01", now_s)
+                    self._frame = None
+                    if reply:
+                        out.append(reply)
                     continue
                 if self._frame:
                     reply = self._frame_done(bytes(self._frame), now_s)

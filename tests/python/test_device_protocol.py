@@ -247,7 +247,7 @@ def test_damaged_and_cut_binary_frames_are_sent_again():
     data = rng.bytes(60_000)
     dev = Noisy(FakeServer())
     device.unlock(dev)
-    result = device.upload(dev, "firmware", data, timeout=0.2, retries=20)
+    result = device.upload(dev, "firmware", data, timeout=0.6, retries=20)
     assert dev.server.files["firmware"] == data
     assert result.chunks_sent > (len(data) + 1023) // 1024
 

@@ -138,7 +138,11 @@ def build_binary() -> dict:
         [nak("ERR", 4, "UNKNOWN_COMMAND")],
     )
     step("not COBS", b"\0\x09abc\0", [nak("ERR", 2, "MALFORMED")])
-    step("oversize frame", b"\0" + b"\x01" * 2000 + b"\0", [nak("ERR", 3, "TOO_LONG")])
+    step(
+        "a frame longer than any: refused at its 1039th byte, then sentences again",
+        b"\0" + b"\x01" * 2000 + request("VERSION").encode(),
+        [nak("ERR", 3, "TOO_LONG"), ack("VERSION", VERSION, PROTOCOL_VERSION)],
+    )
     step(
         "frame 2 and a request right behind it",
         binary_frame(2, parts[2]) + request("VERSION").encode(),

@@ -33,9 +33,10 @@ inline constexpr std::size_t cobs_max_encoded(std::size_t n) { return n + n / 25
 inline constexpr std::size_t kMaxChunkFrameEncoded = cobs_max_encoded(kMaxChunkFrameDecoded);
 // A frame's bytes arrive back to back (a 1 kB frame takes 1.1 s even at 9600 baud, a byte every
 // ms): a frame still open after this long without a byte was cut short, and is dropped, so a
-// text request after a lost closing 0x00 is read as text once the host has waited a reply
-// timeout (docs/protocol.md).
-inline constexpr std::int64_t kFrameGapNs = 100'000'000;
+// text request after a lost closing 0x00 is read as text once the host has waited its reply
+// timeout (2 s by default; docs/protocol.md). It is measured between reads of the port, so it
+// also has to outlast a stall of the reading loop on a loaded machine.
+inline constexpr std::int64_t kFrameGapNs = 500'000'000;
 
 // COBS-encodes `in` into `out` (no delimiters added); returns the encoded length, or nullopt when
 // `out` is smaller than cobs_max_encoded(in.size()).

@@ -151,11 +151,15 @@ std::string_view MaintenanceServer::feed(std::uint8_t byte, std::int64_t now_ns)
   if (in_frame_) {
     frame_last_ns_ = now_ns;
     if (byte != kFrameDelimiter) {
-      if (frame_len_ < frame_.size())
+      if (frame_len_ < frame_.size()) {
         frame_[frame_len_++] = byte;
-      else
-        frame_overflow_ = true;
-      return {};
+        return {};
+      }
+      // Longer than any frame: its closing 0x00 was lost and what follows is being swallowed.
+      // Back to sentences at once, so at most one frame's worth of requests is lost.
+      in_frame_ = false;
+      frame_overflow_ = true;
+      return binary_frame(now_ns);
     }
     if (frame_len_ == 0 && !frame_overflow_) return {};  // back-to-back delimiters: no frame
     in_frame_ = false;
