@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <memory>
 #include <optional>
 #include <sstream>
 #include <stdexcept>
@@ -20,6 +21,7 @@
 
 #include "camera/rig_config.hpp"
 #include "sim/board_render.hpp"
+#include "sim/tilted_mirror_camera.hpp"
 
 namespace {
 
@@ -35,12 +37,16 @@ void usage(FILE* to) {
       "                     [--noise-e 6] [--white-e 12000] [--no-noise] [--psf-sigma-px 0.7]\n"
       "                     [--supersample 16] [--max-tilt-deg 40] [--fill 0.25,0.6]\n"
       "                     [--poses TRUTH.json] [--no-images]\n"
+      "                     [--mirror-tilt-deg TX,TY [--mirror-camera-focal-px F]]\n"
       "Writes DIR/view_NNN.png (8-bit) and DIR/truth.json: the model parameters, each view's\n"
       "board pose (R_camera_board, rvec, t_camera_board_m) and true inner-corner pixels from the\n"
       "model's project() (docs/calibration.md). --distortion: pinhole k1 k2 p1 p2 [k3 [k4 k5 "
       "k6]],\nfisheye k1..k4. --poses reuses the poses of an earlier truth file (a written "
       "calibration\nchecked against another projector); --no-images writes the truth only. "
-      "--no-noise renders\nthe same poses noise-free.\n",
+      "--no-noise renders\nthe same poses noise-free.\n"
+      "--mirror-tilt-deg (ocam only): the camera is tilted by the rotation vector (TX, TY, 0)\n"
+      "degrees against the mirror axis (sim/tilted_mirror_camera.hpp), its focal length F pixels\n"
+      "(default 0.8 x width: the thesis' 0.056 deg/px at 1280 px).\n",
       to);
 }
 
@@ -74,7 +80,8 @@ double positive(const std::string& opt, const std::string& v, bool allow_zero = 
 
 struct Args {
   std::string model = "pinhole", out, calibration, camera, poses;
-  std::optional<std::vector<double>> intrinsics, distortion;
+  std::optional<std::vector<double>> intrinsics, distortion, mirror_tilt_deg;
+  double mirror_camera_focal_px = 0;  // 0: 0.8 x width
   lps::sim::BoardSpec board;
   lps::sim::BoardRenderConfig render;
   lps::sim::BoardPoseConfig pose;
@@ -117,6 +124,11 @@ Args parse(int argc, char** argv) {
       a.camera = v;
     } else if (k == "--poses") {
       a.poses = v;
+    } else if (k == "--mirror-tilt-deg") {
+      a.mirror_tilt_deg = numbers(k, v);
+      if (a.mirror_tilt_deg->size() != 2) bad("--mirror-tilt-deg wants TX,TY (degrees)");
+    } else if (k == "--mirror-camera-focal-px") {
+      a.mirror_camera_focal_px = positive(k, v);
     } else if (k == "--board") {
       const auto x = v.find('x');
       const int c = x == std::string::npos ? 0 : std::atoi(v.substr(0, x).c_str());
@@ -218,7 +230,14 @@ json params_json(const CameraParams& params) {
            {"k", f->k}}}};
   } else {
     const auto& o = std::get<lps::camera::OcamParams>(params);
-    j = {{"model", "ocam"}, {"intrinsics", {{"width", o.width}, {"height", o.height}}}};
+    j = {{"model", "ocam"},
+         {"intrinsics",
+          {{"width", o.width},
+           {"height", o.height},
+           {"centre_px", {o.centre_px.x(), o.centre_px.y()}},
+           {"affine", {o.c, o.d, o.e}},
+           {"pol", o.pol},
+           {"invpol", o.invpol}}}};
   }
   return j;
 }
@@ -251,13 +270,28 @@ int main(int argc, char** argv) {
   const Args args = parse(argc, argv);
   try {
     const CameraParams params = params_from_args(args);
-    const auto model = lps::camera::make_camera(params);
+    std::unique_ptr<lps::camera::CameraModel> model;
+    json tilt_json;
+    if (args.mirror_tilt_deg) {
+      const auto* o = std::get_if<lps::camera::OcamParams>(&params);
+      if (o == nullptr) bad("--mirror-tilt-deg needs an ocam camera (--calibration RIG.yaml)");
+      const double deg = 3.14159265358979323846 / 180;
+      const lps::camera::Vec3 tilt((*args.mirror_tilt_deg)[0] * deg,
+                                   (*args.mirror_tilt_deg)[1] * deg, 0);
+      const double f =
+          args.mirror_camera_focal_px > 0 ? args.mirror_camera_focal_px : 0.8 * o->width;
+      model = std::make_unique<lps::sim::TiltedMirrorCamera>(*o, tilt, f);
+      tilt_json = {{"tilt_deg", *args.mirror_tilt_deg}, {"camera_focal_px", f}};
+    } else {
+      model = lps::camera::make_camera(params);
+    }
     const auto poses =
         args.poses.empty()
             ? lps::sim::random_board_poses(*model, args.board, args.views, args.seed, args.pose)
             : poses_from_file(args.poses);
     fs::create_directories(args.out);
     json truth = params_json(params);
+    if (!tilt_json.is_null()) truth["mirror_tilt"] = tilt_json;
     truth["board"] = {{"cols", args.board.cols},
                       {"rows", args.board.rows},
                       {"square_m", args.board.square_m},

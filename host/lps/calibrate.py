@@ -10,6 +10,8 @@ Pinhole: cv2.calibrateCameraExtended with the 5-coefficient model (k1 k2 p1 p2 k
 the parameters' standard deviations. Fisheye: cv2.fisheye.calibrate (k1..k4, no skew); its
 standard deviations come from the same Gauss-Newton covariance, s^2 (J^T J)^-1 over intrinsics
 and every view's pose, with s^2 = SSR / (2n - p) and J from cv2.fisheye.projectPoints.
+Ocam (OCamCalib, Scaramuzza): lps.ocam_fit (linear estimate, then Levenberg-Marquardt over centre,
+affine, polynomial and poses; sigma from the same s^2 (J^T J)^-1).
 RMS re-projection error is OpenCV's: sqrt(mean over corners of |residual|^2) (2-D distance).
 
 Pixel convention: OpenCV's pixel (0, 0) is the centre of the top-left pixel, the same as ours
@@ -36,7 +38,7 @@ from lps.atomic import atomic_write
 from lps.errors import LpsError
 
 IMAGE_SUFFIXES = {".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".pgm"}
-MIN_VIEWS = {"pinhole": 6, "fisheye": 6}
+MIN_VIEWS = {"pinhole": 6, "fisheye": 6, "ocam": 4}
 MAX_EDGE_WIDTH_PX = 5.0  # estimateChessboardSharpness: 10-90 % rise width of the edges
 MIN_CONTRAST_DN = 30.0
 OUTLIER_FLOOR_PX = 0.1
@@ -190,10 +192,14 @@ def _per_view_rms(model, obj, img, K, D, rvecs, tvecs) -> list[float]:
     return out
 
 
-def _solve(model, board, paths, points, size):
+def _solve(model, board, paths, points, size, ocam_degree=4):
     cv2 = _cv2()
     obj = board.object_points()
     w, h = size
+    if model == "ocam":
+        from lps import ocam_fit
+
+        return ocam_fit.solve(obj, paths, points, size, ocam_degree)
     if model == "pinhole":
         objs = [obj.astype(np.float32)] * len(points)
         imgs = [p.astype(np.float32).reshape(-1, 1, 2) for p in points]
@@ -251,11 +257,16 @@ def list_images(images_dir: Path) -> list[Path]:
     return paths
 
 
-def calibrate(paths: list[Path], board: Board, model: str, progress=None) -> Calibration:
-    """Detects, rejects and calibrates; raises LpsError when too few views remain."""
+def calibrate(
+    paths: list[Path], board: Board, model: str, progress=None, ocam_degree: int = 4
+) -> Calibration:
+    """Detects, rejects and calibrates; raises LpsError when too few views remain.
+    For model "ocam" the result is an lps.ocam_fit.OcamCalibration (same fields)."""
     cv2 = _cv2()
     if model not in MIN_VIEWS:
-        raise LpsError(f"model {model!r} is not calibrated here", "use --model pinhole or fisheye")
+        raise LpsError(
+            f"model {model!r} is not calibrated here", "use --model pinhole, fisheye or ocam"
+        )
     detections: list[Detection] = []
     size = None
     for k, path in enumerate(paths):
@@ -290,7 +301,9 @@ def calibrate(paths: list[Path], board: Board, model: str, progress=None) -> Cal
     if len(used) < MIN_VIEWS[model]:
         raise too_few(len(used))
     while True:
-        cal = _solve(model, board, [d.path for d in used], [d.corners for d in used], size)
+        cal = _solve(
+            model, board, [d.path for d in used], [d.corners for d in used], size, ocam_degree
+        )
         errs = np.array(cal.per_view_rms_px)
         limit = max(3 * float(np.median(errs)), OUTLIER_FLOOR_PX)
         worst = int(np.argmax(errs))
@@ -329,6 +342,23 @@ def rig_yaml(
     A checkerboard does not see the body frame: the orientation written is the mounting the
     user gives (default forward-looking) and the camera centre is the body origin."""
     v = cal.values
+    if cal.model == "ocam":
+        from lps import ocam_fit
+
+        intrinsics = ocam_fit.intrinsics_yaml_lines(cal)
+    else:
+        intrinsics = [
+            f"      width: {cal.width}",
+            f"      height: {cal.height}",
+            f"      fx: {_f(v['fx'])}",
+            f"      fy: {_f(v['fy'])}",
+            f"      cx: {_f(v['cx'])}",
+            f"      cy: {_f(v['cy'])}",
+        ]
+        coeffs = ", ".join(_f(x) for x in cal.dist.ravel())
+        intrinsics.append(
+            f"      distortion: [{coeffs}]" if cal.model == "pinhole" else f"      k: [{coeffs}]"
+        )
     lines = [
         "# Camera calibration written by `lps calibrate`"
         + (f" from {source}" if source else "")
@@ -340,17 +370,8 @@ def rig_yaml(
         f"  - name: {camera_name}",
         f"    model: {cal.model}",
         "    intrinsics:",
-        f"      width: {cal.width}",
-        f"      height: {cal.height}",
-        f"      fx: {_f(v['fx'])}",
-        f"      fy: {_f(v['fy'])}",
-        f"      cx: {_f(v['cx'])}",
-        f"      cy: {_f(v['cy'])}",
+        *intrinsics,
     ]
-    coeffs = ", ".join(_f(x) for x in cal.dist.ravel())
-    lines.append(
-        f"      distortion: [{coeffs}]" if cal.model == "pinhole" else f"      k: [{coeffs}]"
-    )
     rpy = ", ".join(_f(x) for x in rpy_body_camera_deg)
     lines += [
         "    # The mounting (not calibrated here): Z-Y-X roll, pitch, yaw of R_body_camera.",
@@ -448,6 +469,10 @@ def run(args: argparse.Namespace) -> int:
         return 0
     if not args.images_dir:
         raise LpsError("give IMAGES_DIR or --field LOG", "lps calibrate --help")
+    if args.rig or args.board_type == "charuco":  # ChArUco and rigs: lps.charuco, lps.rig_calibrate
+        from lps import rig_calibrate
+
+        return rig_calibrate.run(args)
     cols, rows = parse_board(args.board)
     if not args.square_m > 0:
         raise LpsError(f"--square-m {args.square_m}: must be positive", "the square side in metres")
@@ -457,15 +482,23 @@ def run(args: argparse.Namespace) -> int:
     def progress(msg: str) -> None:
         print(msg, file=sys.stderr, flush=True)
 
-    cal = calibrate(paths, board, args.model, progress=progress)
+    if args.ocam_results and args.model != "ocam":
+        raise LpsError("--ocam-results needs --model ocam", "drop --ocam-results")
+    cal = calibrate(paths, board, args.model, progress=progress, ocam_degree=args.ocam_degree)
     # Everything is computed before anything is written: a failed run leaves the old file.
     text = rig_yaml(cal, args.camera_name, str(args.images_dir), tuple(args.rpy_body_camera_deg))
     with atomic_write(args.out) as f:
         f.write(text)
+    if args.ocam_results:
+        from lps import ocam_fit
+
+        with atomic_write(args.ocam_results) as f:
+            f.write(ocam_fit.calib_results_txt(cal))
     if args.report:
         write_report(cal, Path(args.report), board)
     print(summary(cal))
-    print(f"wrote {args.out}" + (f" and {args.report}" if args.report else ""))
+    extra = [x for x in (args.report, args.ocam_results) if x]
+    print(f"wrote {args.out}" + "".join(f" and {x}" for x in extra))
     return 0
 
 
@@ -473,7 +506,8 @@ def register(subparsers) -> None:
     p = subparsers.add_parser(
         "calibrate",
         help="calibrate a camera from checkerboard images into a rig file",
-        description="Checkerboard calibration (pinhole or fisheye) into the rig YAML lpsd reads.",
+        description="Checkerboard calibration (pinhole, fisheye or ocam) into the rig YAML "
+        "lpsd reads.",
     )
     p.add_argument(
         "images_dir", metavar="IMAGES_DIR", nargs="?", help="folder of checkerboard images"
@@ -486,7 +520,13 @@ def register(subparsers) -> None:
     p.add_argument("--field-report", help="--field: JSON report to write")
     p.add_argument("--board", default="9x6", help="inner corners COLSxROWS (default 9x6)")
     p.add_argument("--square-m", type=float, default=0.04, help="square side, metres")
-    p.add_argument("--model", choices=["pinhole", "fisheye"], default="pinhole")
+    p.add_argument("--model", choices=["pinhole", "fisheye", "ocam"], default="pinhole")
+    p.add_argument(
+        "--ocam-degree", type=int, default=4, help="ocam: degree of pol (default 4, the thesis')"
+    )
+    p.add_argument(
+        "--ocam-results", help="ocam: also write OCamCalib's calib_results.txt (lpsd reads it)"
+    )
     p.add_argument("--out", required=True, help="rig YAML to write (atomically)")
     p.add_argument("--report", help="PNG report: coverage, per-image error, parameters")
     p.add_argument("--camera-name", default="front", help="camera name in the rig file")
@@ -498,4 +538,7 @@ def register(subparsers) -> None:
         metavar=("ROLL", "PITCH", "YAW"),
         help="the camera's mounting written into the rig file (default -90 0 -90: forward)",
     )
+    from lps import rig_calibrate
+
+    rig_calibrate.add_arguments(p)
     p.set_defaults(func=run)
