@@ -19,7 +19,7 @@ stty -F /dev/ttyS2 raw -echo 115200
 exec 3>/dev/ttyS2
 # Parameters from the kernel command line (hil.*=value), with defaults.
 BEACOND_S=4.5
-LPSD_S=24
+LPSD_S=30
 CAPTURE_N=10
 for arg in $(cat /proc/cmdline); do
   case $arg in

@@ -79,7 +79,7 @@ def main() -> int:
     ap.add_argument("--timeout", type=float, default=300)
     ap.add_argument("--kernel-version", default="")
     ap.add_argument("--beacond-s", type=float, default=4.5)
-    ap.add_argument("--lpsd-s", type=float, default=24)
+    ap.add_argument("--lpsd-s", type=float, default=30)
     ap.add_argument("--capture-n", type=int, default=10)
     args = ap.parse_args()
     out = args.out
