@@ -13,6 +13,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 ROOT=$PWD
+export PATH=$PATH:/usr/sbin:/sbin  # depmod, modinfo
 BUILD_DIR=${BUILD_DIR:-build}
 HIL_DIR=${HIL_DIR:-build/hil}
 PY=${PY:-.venv/bin/python}
@@ -63,7 +64,7 @@ if [[ ! -f $KDIR_ROOT/.extracted ]]; then
     deb=$(ls "$HIL_DIR/debs/${p}_${KVER}_"*.deb 2>/dev/null | head -1 || true)
     if [[ -z $deb ]]; then
       log "downloading $p=$KVER"
-      (cd "$HIL_DIR/debs" && apt-get download -q "$p=$KVER" 2>&1 | grep -v '^W: Download is performed unsandboxed' >&2) ||
+      (cd "$HIL_DIR/debs" && apt-get download -q "$p=$KVER" 2>&1 | { grep -v '^W: Download is performed unsandboxed' || true; } >&2) ||
         die "apt-get download $p=$KVER failed"
       deb=$(ls "$HIL_DIR/debs/${p}_${KVER}_"*.deb | head -1)
     fi
@@ -168,7 +169,7 @@ else
     deb=$(ls "$HIL_DIR/debs/libcamera-ipa_${LCVER}_"*.deb 2>/dev/null | head -1 || true)
     if [[ -z $deb ]]; then
       (cd "$HIL_DIR/debs" && apt-get download -q "libcamera-ipa=$LCVER" 2>&1 |
-        grep -v '^W: Download is performed unsandboxed' >&2) || die "apt-get download libcamera-ipa=$LCVER failed"
+        { grep -v '^W: Download is performed unsandboxed' || true; } >&2) || die "apt-get download libcamera-ipa=$LCVER failed"
       deb=$(ls "$HIL_DIR/debs/libcamera-ipa_${LCVER}_"*.deb | head -1)
     fi
     dpkg -x "$deb" "$IPA_ROOT"

@@ -7,6 +7,7 @@ backend's tests use: the kernel's gpio_value trace is turned into the sim backen
 
 from __future__ import annotations
 
+import json
 import math
 import re
 from dataclasses import dataclass, field
@@ -330,8 +331,6 @@ def check_nmea(text: str, lpsd_step: Step | None) -> Check:
 
 
 def _json_line(text: str) -> dict | None:
-    import json
-
     for line in text.splitlines():
         line = line.strip()
         if line.startswith("{"):
