@@ -52,6 +52,21 @@ def epoch(n: int) -> bytes:
     return frame(gga) + frame(plps)
 
 
+def holds(pid: int, path: str) -> bool:
+    """Whether process `pid` has `path` open."""
+    try:
+        fds = os.listdir(f"/proc/{pid}/fd")
+    except OSError:
+        return False
+    for fd in fds:
+        try:
+            if os.readlink(f"/proc/{pid}/fd/{fd}") == path:
+                return True
+        except OSError:
+            pass
+    return False
+
+
 def bench_log(seconds: float, lps: Path) -> dict:
     master, slave = os.openpty()
     tty.setraw(slave)
@@ -93,7 +108,12 @@ def bench_log(seconds: float, lps: Path) -> dict:
             stderr=subprocess.PIPE,
             text=True,
         )
-        time.sleep(0.5)  # the logger opens the port
+        # pyserial flushes the port's input when it opens it: start writing only once the logger
+        # holds the tty (and a moment more), or the first epochs are "lost" to the start-up race.
+        deadline = time.monotonic() + 30
+        while time.monotonic() < deadline and not holds(proc.pid, path):
+            time.sleep(0.05)
+        time.sleep(0.3)
         thread = threading.Thread(target=writer, daemon=True)
         t_start = time.monotonic()
         thread.start()

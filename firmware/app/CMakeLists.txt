@@ -13,13 +13,15 @@ endif()
 add_executable(lps-sim lps_sim_main.cpp)
 target_link_libraries(lps-sim PRIVATE lps_sim lps_source lps_warnings)
 
-# Checkerboard calibration images (docs/calibration.md); PNG output through OpenCV's imgcodecs.
-find_package(OpenCV QUIET COMPONENTS core imgcodecs)
+# Checkerboard and ChArUco calibration images (docs/calibration.md); PNG output through OpenCV's
+# imgcodecs, ChArUco marker bits from its aruco dictionaries.
+find_package(OpenCV QUIET COMPONENTS core imgcodecs aruco)
 if(OpenCV_FOUND)
   add_executable(lps-sim-board lps_sim_board_main.cpp)
   target_include_directories(lps-sim-board SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
   target_link_libraries(lps-sim-board PRIVATE lps_sim lps_camera opencv_core opencv_imgcodecs
-                                              nlohmann_json::nlohmann_json lps_warnings)
+                                              opencv_aruco nlohmann_json::nlohmann_json
+                                              lps_warnings)
 endif()
 
 add_executable(lps-nmea-sample lps_nmea_sample_main.cpp)

@@ -33,23 +33,61 @@ bool ray_to_board(const BoardPose& pose, const Vec3& ray, Vec2* xy) {
 }
 
 struct Cell {
-  long a = 0, b = 0;
+  long a = 0, b = 0;  // the square; first inner corner at the origin, so square (0, 0) is [0, s)
+  int sub = 0;        // ChArUco: the region inside a white square (0 for a plain square)
   bool operator==(const Cell&) const = default;
 };
 
+bool on_board(const BoardSpec& board, long a, long b) {
+  return a >= -1 && a <= board.cols - 1 && b >= -1 && b <= board.rows - 1;
+}
+
+bool black_square(long a, long b) { return (a + b) % 2 == 0; }  // square (-1, -1) is black
+
+// ChArUco marker id of white square (a, b): row-major order over the white squares. Square
+// (x, y) = (a + 1, b + 1) is white when x + y is odd: an even row has sx / 2 of them, an odd
+// row (sx + 1) / 2.
+int marker_id(const BoardSpec& board, long a, long b) {
+  const long sx = board.cols + 1, x = a + 1, y = b + 1;
+  const long even_rows = (y + 1) / 2, odd_rows = y / 2;
+  const long in_row = y % 2 == 0 ? x / 2 : (x + 1) / 2;
+  return static_cast<int>(even_rows * (sx / 2) + odd_rows * ((sx + 1) / 2) + in_row);
+}
+
 Cell cell_of(const BoardSpec& board, const Vec2& xy) {
-  // Inner corner (0, 0) is at the origin, so the first square spans [-s, 0).
-  return {static_cast<long>(std::floor(xy.x() / board.square_m)),
-          static_cast<long>(std::floor(xy.y() / board.square_m))};
+  const double s = board.square_m;
+  Cell c{static_cast<long>(std::floor(xy.x() / s)), static_cast<long>(std::floor(xy.y() / s)), 0};
+  if (board.marker_bits <= 0 || !on_board(board, c.a, c.b) || black_square(c.a, c.b)) return c;
+  // Marker cells 0 .. n-1 (border included, n = bits + 2); -1 and n: the white ring around it.
+  const int n = board.marker_bits + 2;
+  const double side = board.marker_ratio * s, d = 0.5 * (s - side);
+  const auto index = [&](double local) {
+    const double f = (local - d) / side;
+    if (f < 0) return -1;
+    if (f >= 1) return n;
+    return std::min(n - 1, static_cast<int>(f * n));
+  };
+  const int cx = index(xy.x() - static_cast<double>(c.a) * s);
+  const int cy = index(xy.y() - static_cast<double>(c.b) * s);
+  c.sub = 1 + (cy + 1) * (n + 2) + (cx + 1);
+  return c;
 }
 
 float reflectance(const BoardSpec& board, const BoardRenderConfig& cfg, const Cell& c) {
   const long m = board.margin_squares;
   if (c.a < -1 - m || c.a > board.cols - 1 + m || c.b < -1 - m || c.b > board.rows - 1 + m)
     return static_cast<float>(cfg.background_reflectance);
-  if (c.a < -1 || c.a > board.cols - 1 || c.b < -1 || c.b > board.rows - 1) return 1.0f;
-  // Square (-1, -1), the top-left one, is black.
-  return ((c.a + c.b) % 2 == 0) ? static_cast<float>(cfg.black_reflectance) : 1.0f;
+  if (!on_board(board, c.a, c.b)) return 1.0f;
+  if (black_square(c.a, c.b)) return static_cast<float>(cfg.black_reflectance);
+  if (c.sub == 0) return 1.0f;
+  const int n = board.marker_bits + 2;
+  const int cx = (c.sub - 1) % (n + 2) - 1, cy = (c.sub - 1) / (n + 2) - 1;
+  if (cx < 0 || cy < 0 || cx >= n || cy >= n) return 1.0f;  // the white ring
+  if (cx == 0 || cy == 0 || cx == n - 1 || cy == n - 1)
+    return static_cast<float>(cfg.black_reflectance);  // the marker's black border
+  const auto& bits = board.markers[static_cast<std::size_t>(marker_id(board, c.a, c.b))];
+  const int bit = bits[static_cast<std::size_t>((cy - 1) * board.marker_bits + (cx - 1))];
+  return bit ? 1.0f : static_cast<float>(cfg.black_reflectance);
 }
 
 int fibonacci_at_most(int n) {
@@ -78,7 +116,60 @@ Mat3 rot(const Vec3& axis_angle) {
   return Eigen::AngleAxisd(a, axis_angle / a).toRotationMatrix();
 }
 
+// The paper's outline, densely enough that distortion cannot bend an edge out of view unseen.
+std::vector<Vec3> sheet_outline(const BoardSpec& board) {
+  const double s = board.square_m, m = board.margin_squares;
+  const double x0 = -(1 + m) * s, x1 = (board.cols + m) * s;
+  const double y0 = -(1 + m) * s, y1 = (board.rows + m) * s;
+  std::vector<Vec3> outline;
+  constexpr int kPerSide = 24;
+  for (int k = 0; k <= kPerSide; ++k) {
+    const double f = static_cast<double>(k) / kPerSide;
+    outline.emplace_back(x0 + f * (x1 - x0), y0, 0);
+    outline.emplace_back(x0 + f * (x1 - x0), y1, 0);
+    outline.emplace_back(x0, y0 + f * (y1 - y0), 0);
+    outline.emplace_back(x1, y0 + f * (y1 - y0), 0);
+  }
+  return outline;
+}
+
+bool inside_image(const camera::CameraModel& model, const BoardPose& pose, const Vec3& p,
+                  double clear_px) {
+  Vec2 uv;
+  const Vec3 pc = pose.R_camera_board * p + pose.t_camera_board_m;
+  return model.project(pc, &uv) && uv.x() >= clear_px && uv.y() >= clear_px &&
+         uv.x() <= model.width() - 1 - clear_px && uv.y() <= model.height() - 1 - clear_px;
+}
+
 }  // namespace
+
+int charuco_marker_count(const BoardSpec& board) {
+  return ((board.cols + 1) * (board.rows + 1)) / 2;
+}
+
+double visible_corner_fraction(const camera::CameraModel& model, const BoardSpec& board,
+                               const BoardPose& pose, double clear_px) {
+  const auto corners = board_corners(board);
+  int in = 0;
+  for (const Vec3& p : corners) in += inside_image(model, pose, p, clear_px);
+  return static_cast<double>(in) / static_cast<double>(corners.size());
+}
+
+bool board_inside(const camera::CameraModel& model, const BoardSpec& board, const BoardPose& pose,
+                  double clear_px) {
+  // The printed face must be towards the camera: the board's z axis points away from it.
+  if (pose.R_camera_board.col(2).dot(pose.t_camera_board_m) <= 0) return false;
+  for (const Vec3& p : sheet_outline(board))
+    if (!inside_image(model, pose, p, clear_px)) return false;
+  return true;
+}
+
+bool board_outside(const camera::CameraModel& model, const BoardSpec& board,
+                   const BoardPose& pose) {
+  for (const Vec3& p : sheet_outline(board))
+    if (inside_image(model, pose, p, 0)) return false;
+  return visible_corner_fraction(model, board, pose, 0) == 0;
+}
 
 std::vector<Vec3> board_corners(const BoardSpec& board) {
   std::vector<Vec3> pts;
@@ -114,25 +205,19 @@ std::vector<BoardPose> random_board_poses(const camera::CameraModel& model, cons
   const double x0 = -(1 + m) * s, x1 = (board.cols + m) * s;
   const double y0 = -(1 + m) * s, y1 = (board.rows + m) * s;
   const Vec3 centre_b(0.5 * (x0 + x1), 0.5 * (y0 + y1), 0);
-  // The paper's outline, densely enough that distortion cannot bend an edge out of view unseen.
-  std::vector<Vec3> outline;
-  constexpr int kPerSide = 24;
-  for (int k = 0; k <= kPerSide; ++k) {
-    const double f = static_cast<double>(k) / kPerSide;
-    outline.emplace_back(x0 + f * (x1 - x0), y0, 0);
-    outline.emplace_back(x0 + f * (x1 - x0), y1, 0);
-    outline.emplace_back(x0, y0 + f * (y1 - y0), 0);
-    outline.emplace_back(x1, y0 + f * (y1 - y0), 0);
-  }
   Rng rng(seed);
   const double deg = kPi / 180;
   std::vector<BoardPose> poses;
   for (int v = 0; v < count; ++v) {
+    const bool partial = v >= count - config.partial_views;
     bool ok = false;
     for (int attempt = 0; attempt < config.max_tries && !ok; ++attempt) {
       const double fill = config.min_fill + (config.max_fill - config.min_fill) * rng.uniform();
       const double dist = f_px * (x1 - x0) / (fill * w);
-      const Vec2 target(-0.5 + w * rng.uniform(), -0.5 + h * rng.uniform());
+      // A partial view aims anywhere within half a board of the image's edges.
+      const double ex = partial ? 0.5 * fill * w : 0, ey = partial ? 0.5 * fill * w : 0;
+      const Vec2 target(-0.5 - ex + (w + 2 * ex) * rng.uniform(),
+                        -0.5 - ey + (h + 2 * ey) * rng.uniform());
       Vec3 dir;
       if (!model.unproject(target, &dir)) continue;
       // Face the camera along the target's ray, then roll about it and tilt the plane.
@@ -143,24 +228,20 @@ std::vector<BoardPose> random_board_poses(const camera::CameraModel& model, cons
       BoardPose pose;
       pose.R_camera_board = R0 * rot(Vec3(0, 0, roll)) * rot(Vec3(tx, 0, 0)) * rot(Vec3(0, ty, 0));
       pose.t_camera_board_m = dist * dir - pose.R_camera_board * centre_b;
-      ok = true;
-      for (const Vec3& p : outline) {
-        Vec2 uv;
-        const Vec3 pc = pose.R_camera_board * p + pose.t_camera_board_m;
-        if (!model.project(pc, &uv) || uv.x() < 2 || uv.y() < 2 || uv.x() > w - 3 ||
-            uv.y() > h - 3) {
-          ok = false;
-          break;
-        }
+      if (partial) {
+        const double f = visible_corner_fraction(model, board, pose);
+        ok = pose.R_camera_board.col(2).dot(pose.t_camera_board_m) > 0 && f >= config.min_visible &&
+             f <= config.max_visible;
+      } else {
+        ok = board_inside(model, board, pose);
       }
-      // The printed face must be towards the camera: the board's z axis points away from it.
-      if (ok && pose.R_camera_board.col(2).dot(pose.t_camera_board_m) <= 0) ok = false;
       if (ok) poses.push_back(pose);
     }
     if (!ok)
       throw std::runtime_error("board poses: no pose of view " + std::to_string(v) +
-                               " keeps the whole board in the image; use a smaller board or "
-                               "--square-m");
+                               (partial ? " puts the board partly in the image"
+                                        : " keeps the whole board in the image; use a smaller "
+                                          "board or --square-m"));
   }
   return poses;
 }
@@ -169,6 +250,17 @@ std::vector<float> render_board_radiance(const camera::CameraModel& model, const
                                          const BoardPose& pose, const BoardRenderConfig& cfg) {
   if (board.cols < 2 || board.rows < 2 || !(board.square_m > 0) || board.margin_squares < 0)
     throw std::invalid_argument("board: need at least 2 x 2 inner corners and square_m > 0");
+  if (board.marker_bits > 0) {
+    if (!(board.marker_ratio > 0 && board.marker_ratio < 1))
+      throw std::invalid_argument("board: the ChArUco marker ratio must be in (0, 1)");
+    if (static_cast<int>(board.markers.size()) < charuco_marker_count(board))
+      throw std::invalid_argument(
+          "board: the dictionary has " + std::to_string(board.markers.size()) +
+          " markers, the board needs " + std::to_string(charuco_marker_count(board)));
+    for (const auto& m : board.markers)
+      if (static_cast<int>(m.size()) != board.marker_bits * board.marker_bits)
+        throw std::invalid_argument("board: a marker's bits are not marker_bits^2");
+  }
   const int w = model.width(), h = model.height();
   const int gw = w + 1;
   // Board coordinates of every pixel corner; NaN where the ray misses the board's plane.

@@ -14,6 +14,15 @@
 // `cols` inner corners, y along the `rows` rows, z completing a right-handed frame (into the
 // board, away from a camera that sees its printed face). Inner corner (i, j) is at
 // (i s, j s, 0) and is index j * cols + i, the order of cv::findChessboardCorners.
+// ChArUco (pattern charuco): the same chessboard of (cols + 1) x (rows + 1) squares with an ArUco
+// marker centred in every white square, OpenCV's layout (CharucoBoard, OpenCV >= 4.7, not the
+// legacy pattern): square (x, y) counted from the top-left one (our cell (x - 1, y - 1)) is black
+// when x and y have the same parity, the white squares carry markers 0, 1, 2, ... in row-major
+// order, each marker_ratio x square_m wide with a one-cell black border around its bits (bit 1
+// white), bit row r along board y, column c along board x. ChArUco corner id = inner-corner index.
+// The marker bits are given by the caller (the app takes them from cv::aruco), so this library
+// needs no OpenCV. A pixel is uniform when its four corners lie in one convex region (a square,
+// a marker cell, or one of the eight rectangles of the white ring around a marker).
 // Outputs: 8-bit images (row-major, width x height) and the true corner pixels from project().
 #pragma once
 
@@ -31,7 +40,14 @@ struct BoardSpec {
   int rows = 6;            // inner corners along a column (patternSize.height)
   double square_m = 0.04;  // side of one square
   int margin_squares = 1;  // white border around the squares, whole squares
+  // ChArUco when marker_bits > 0: markers[id] holds marker_bits^2 bits row-major (1 = white).
+  int marker_bits = 0;
+  double marker_ratio = 0.7;  // marker side / square side
+  std::vector<std::vector<std::uint8_t>> markers;
 };
+
+// Number of markers a ChArUco board of this size carries (its white squares).
+int charuco_marker_count(const BoardSpec& board);
 
 struct BoardPose {
   camera::Mat3 R_camera_board = camera::Mat3::Identity();
@@ -54,7 +70,22 @@ struct BoardPoseConfig {
   double max_tilt_deg = 40;                // tilt of the board plane away from the image plane
   double max_roll_deg = 20;                // rotation about the optical axis
   int max_tries = 2000;                    // per pose, before giving up
+  // The last partial_views poses put the board partly out of the frame: between
+  // min_visible and max_visible of the inner corners inside the image (2 px clear).
+  int partial_views = 0;
+  double min_visible = 0.35, max_visible = 0.85;
 };
+
+// Fraction of the inner corners that project inside the image, `clear_px` from its edges.
+double visible_corner_fraction(const camera::CameraModel& model, const BoardSpec& board,
+                               const BoardPose& pose, double clear_px = 2);
+
+// True when the whole sheet (squares and margin) projects inside the image, `clear_px` clear,
+// with its printed face towards the camera. board_outside: no point of the sheet's outline and
+// no inner corner projects inside the image (a view this camera does not see).
+bool board_inside(const camera::CameraModel& model, const BoardSpec& board, const BoardPose& pose,
+                  double clear_px = 2);
+bool board_outside(const camera::CameraModel& model, const BoardSpec& board, const BoardPose& pose);
 
 // The board's inner corners in the board frame, index j * cols + i.
 std::vector<camera::Vec3> board_corners(const BoardSpec& board);
