@@ -15,3 +15,4 @@ run .venv/bin/python bench/host_tools_bench.py --build "$build" --log-seconds "$
 run .venv/bin/python bench/lpsd_bench.py --build "$build" --seconds "${BENCH_LPSD_SECONDS:-60}"
 run .venv/bin/python bench/calibrate_bench.py --build "$build" --views "${BENCH_CALIB_VIEWS:-15}"
 run .venv/bin/python bench/field_calibrate_bench.py --build "$build" --seconds "${BENCH_FIELD_SECONDS:-300}"
+run .venv/bin/python bench/drift_bench.py --build "$build" --hour-seconds "${BENCH_DRIFT_SECONDS:-3600}"

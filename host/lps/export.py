@@ -25,6 +25,7 @@ COLUMNS = (
     "rx_utc_ns", "time", "lat_deg", "lon_deg", "alt_m", "geoid_sep_m", "quality", "beacons",
     "hdop", "age_s", "x_m", "y_m", "z_m", "roll_deg", "pitch_deg", "yaw_deg", "sigma_h_m",
     "sigma_v_m", "sigma_yaw_deg", "beacons_used", "beacons_excluded", "state", "protection_m",
+    "drift",
 )  # fmt: skip
 _PLPS = (
     (2, "x_m"), (3, "y_m"), (4, "z_m"), (5, "roll_deg"), (6, "pitch_deg"), (7, "yaw_deg"),
@@ -80,6 +81,8 @@ def epochs(log: Log) -> tuple[list[dict[str, Any]], int]:
         elif address == "PLPS" and len(fields) >= 15:
             values = {key: _number(fields[i]) for i, key in _PLPS}
             values["state"] = fields[13] or None
+            # Field 15, the drift monitor's letter (O, F, U), is absent from older logs.
+            values["drift"] = (fields[15] or None) if len(fields) > 15 else None
         else:
             continue
         time_field = fields[1]

@@ -25,6 +25,7 @@ from lps.ports import add_port_options
 
 MAX_LINE_BYTES = 4096  # longer without LF is not NMEA: stored as it is and restarted
 STATES = {"V": "validated", "D": "degraded", "C": "coasting", "N": "no fix"}
+DRIFT = {"O": "ok", "F": "FLAGGED", "U": "not observable"}  # $PLPS field 15
 
 
 @dataclass
@@ -36,6 +37,7 @@ class EpochTracker:
     beacons: int | None = None
     state: str | None = None
     sigma_m: str | None = None
+    drift: str | None = None  # $PLPS field 15 (absent before the drift monitor)
     sentences: int = 0
     bad: int = 0  # lines without a valid checksum
     _epochs: deque = field(default_factory=deque)
@@ -55,6 +57,7 @@ class EpochTracker:
             self.sigma_m = fields[8] or None
             self.beacons = _int(fields[11])
             self.state = fields[13] or None
+            self.drift = (fields[15] or None) if len(fields) > 15 else None
         while self._epochs and now_s - self._epochs[0] > self.window_s:
             self._epochs.popleft()
 
@@ -69,8 +72,9 @@ class EpochTracker:
         fix = state or (f"quality {self.quality}" if self.quality is not None else "no data yet")
         sigma = f"sigma {self.sigma_m} m" if self.sigma_m else "sigma -"
         beacons = f"{self.beacons} beacons" if self.beacons is not None else "- beacons"
+        drift = f", drift {DRIFT.get(self.drift, '?')}" if self.drift else ""
         return (
-            f"fix {fix}, {beacons}, {sigma}, {self.rate_hz():.1f} Hz, "
+            f"fix {fix}, {beacons}, {sigma}{drift}, {self.rate_hz():.1f} Hz, "
             f"{self.sentences} sentences, {self.bad} bad"
         )
 

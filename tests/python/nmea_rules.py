@@ -39,6 +39,25 @@ def check_sentence(s: str) -> str:
     return m.group(1)
 
 
+PLPS_MAX_BYTES = 100  # with CR LF: gpsd 3.22 passes a proprietary sentence this long harmlessly
+PLPS_STATES = "VDCN"
+PLPS_DRIFT = "OFU"  # field 15: drift monitor ok, flagged, not observable
+
+
+def check_plps(s: str) -> list[str]:
+    """Asserts docs/protocol.md's $PLPS: framing, <= 100 bytes, 14 fields (before the drift
+    monitor, and still when an epoch has no drift state) or 15 (field 15: O, F or U); returns
+    the words (address first)."""
+    assert check_sentence(s) == "PLPS", s
+    assert len(s) <= PLPS_MAX_BYTES, f"{len(s)} > {PLPS_MAX_BYTES} bytes: {s!r}"
+    words = s[1 : s.index("*")].split(",")
+    assert len(words) in (15, 16), f"{len(words) - 1} fields: {s!r}"
+    assert words[13] in PLPS_STATES, s
+    if len(words) == 16:
+        assert words[15] in PLPS_DRIFT, s
+    return words
+
+
 def agio_check(text: str) -> None:
     """Raises AssertionError where AgIO would drop or misread the epoch."""
     assert len(text) <= AGIO_MAX_CHUNK, f"AgIO drops a chunk of {len(text)} > 301 characters"

@@ -183,7 +183,7 @@ LpsdConfig parse_config(const std::string& yaml_text, const std::string& source,
   if (!root.IsMap()) throw ConfigError(source + ": expected a mapping (see docs/lpsd.md)");
   r.check_map(root, "",
               {"map", "rig", "source", "detection", "beacons", "resection", "filter", "output",
-               "serial", "maintenance"});
+               "serial", "maintenance", "drift"});
   LpsdConfig c;
   c.source_file = source;
   c.output = nmea::OutputConfig::gpsd_profile();
@@ -323,6 +323,41 @@ LpsdConfig parse_config(const std::string& yaml_text, const std::string& source,
     if (m["firmware_self_test_s"])
       c.maintenance.firmware_self_test_s =
           r.number(m["firmware_self_test_s"], "maintenance.firmware_self_test_s", 1, 600);
+  }
+  if (const YAML::Node d = root["drift"]) {
+    // The drift monitor (docs/lpsd.md "Drift monitor"); angles in degrees at this edge.
+    r.check_map(d, "drift",
+                {"enabled", "time_constant_s", "residual_sigma_floor_deg", "max_residual_deg",
+                 "max_sigma_deg", "min_rotation_deg", "flag_chi2", "hold_s", "clear_rotation_deg",
+                 "clear_chi2", "clear_hold_s", "min_speed_mps", "min_accumulated_s", "bins"});
+    drift::DriftConfig& dc = c.drift;
+    constexpr double kRad = M_PI / 180.0;
+    if (d["enabled"]) dc.enabled = r.boolean(d["enabled"], "drift.enabled");
+    if (d["time_constant_s"])
+      dc.time_constant_s = r.number(d["time_constant_s"], "drift.time_constant_s", 1, 3600);
+    const auto angle = [&](const char* key, double lo_deg, double hi_deg, double* out) {
+      if (d[key]) *out = kRad * r.number(d[key], std::string("drift.") + key, lo_deg, hi_deg);
+    };
+    angle("residual_sigma_floor_deg", 1e-4, 0.5, &dc.residual_sigma_floor_rad);
+    angle("max_residual_deg", 0.01, 10, &dc.max_residual_rad);
+    angle("max_sigma_deg", 1e-3, 10, &dc.max_sigma_rad);
+    angle("min_rotation_deg", 0, 10, &dc.min_rotation_rad);
+    angle("clear_rotation_deg", 0, 10, &dc.clear_rotation_rad);
+    if (d["flag_chi2"]) dc.flag_chi2 = r.number(d["flag_chi2"], "drift.flag_chi2", 1e-3, 1e9);
+    if (d["clear_chi2"]) dc.clear_chi2 = r.number(d["clear_chi2"], "drift.clear_chi2", 0, 1e9);
+    if (d["hold_s"]) dc.hold_s = r.number(d["hold_s"], "drift.hold_s", 0, 600);
+    if (d["clear_hold_s"])
+      dc.clear_hold_s = r.number(d["clear_hold_s"], "drift.clear_hold_s", 0, 3600);
+    if (d["min_speed_mps"])
+      dc.min_speed_mps = r.number(d["min_speed_mps"], "drift.min_speed_mps", 0, 50);
+    if (d["min_accumulated_s"])
+      dc.min_accumulated_s = r.number(d["min_accumulated_s"], "drift.min_accumulated_s", 0, 3600);
+    if (d["bins"]) dc.bins = static_cast<int>(r.integer(d["bins"], "drift.bins", 1, 64));
+    try {
+      dc.validate();
+    } catch (const std::invalid_argument& e) {
+      r.fail(d, "drift", e.what());
+    }
   }
   if (const YAML::Node rt = root["realtime"]) {
     r.check_map(rt, "realtime", {"enabled", "priority"});

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "camera/rig_config.hpp"
+#include "drift/drift_monitor.hpp"
 #include "filter/pose_filter.hpp"
 #include "nmea/epoch_writer.hpp"
 #include "resect/estimator.hpp"
@@ -87,6 +88,7 @@ struct LpsdConfig {
   MaintenanceSettings maintenance;
   bool realtime = true;  // mlockall + SCHED_FIFO for the loop, when the kernel permits
   int rt_priority = 20;
+  drift::DriftConfig drift;  // the drift monitor (docs/lpsd.md "Drift monitor")
 };
 
 // Loads and validates (throws ConfigError naming file, line and key).

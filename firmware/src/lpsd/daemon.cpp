@@ -190,6 +190,7 @@ Daemon::Daemon(const DaemonOptions& options) : options_(options) {
               Eigen::Vector3d(rpy.roll_rad, rpy.pitch_rad, rpy.yaw_rad) * 180.0 / M_PI;
           sk.seed = s.seed + 1000003ull * k;
         }
+        sk.vehicle.camera_name = rc.name;  // vehicle.mount_error names the camera it bumps
         sources_.push_back(std::make_unique<sim::SyntheticCamera>(sk));
       }
       source_text_ = "synthetic";
@@ -253,6 +254,7 @@ Daemon::Daemon(const DaemonOptions& options) : options_(options) {
   pc.motion_compensation = config_.motion_compensation;
   pc.camera_indices = camera_indices_;
   pc.carry_over_ns = static_cast<std::int64_t>(std::llround(config_.carry_over_s * 1e9));
+  pc.drift = config_.drift;
   try {
     pipeline_ = std::make_unique<Pipeline>(*map_, *rig_, sensors, det, pc);
   } catch (const std::invalid_argument& e) {
@@ -401,6 +403,8 @@ std::optional<std::size_t> Daemon::get_parameter(std::string_view name, std::spa
     v = std::to_string(config_.baud);
   else if (name == "sensor.size")
     v = sensor_text_;
+  else if (name == "drift" && pipeline_->drift())
+    v = pipeline_->drift_parameter();
   else
     return std::nullopt;
   return put(out, 0, v);
@@ -452,7 +456,8 @@ protocol::Reason Daemon::set_parameter(std::string_view name, std::string_view v
       return protocol::Reason::kBadValue;
     }
     return protocol::Reason::kOk;
-  } else if (name == "output.profile" || name == "serial.baud" || name == "sensor.size") {
+  } else if (name == "output.profile" || name == "serial.baud" || name == "sensor.size" ||
+             name == "drift") {
     return protocol::Reason::kBadValue;  // read-only here: upload a config and restart
   } else {
     return protocol::Reason::kUnknownParam;
@@ -500,6 +505,7 @@ std::size_t Daemon::status(std::span<char> out) {
        ",uptime_s=" + fmt(1e-9 * static_cast<double>(mono_ns() - start_ns_), 0) +
        ",sensor=" + sensor_text_ + ",firmware=" + firmware_state_ +
        ",sched=" + (fifo_ ? "fifo" : "normal");
+  s += pipeline_->drift_status(out.size() > s.size() ? out.size() - s.size() : 0);
   return put(out, 0, s);
 }
 
@@ -644,6 +650,7 @@ void Daemon::emit_epoch(const EpochResult& e, std::int64_t now_ns) {
     in.beacons_excluded = e.beacons_excluded;
     in.protection_level_m = e.protection_level_m;
   }
+  if (e.drift) in.drift_letter = drift::drift_letter(*e.drift);
   switch (e.integrity) {
     case nmea::Integrity::kValidated:
       ++summary_.validated;
@@ -849,6 +856,7 @@ std::string Daemon::summary_json(const RunSummary& s) const {
   j["pipeline_cpu_us_per_frame"] = s.pipeline_cpu_us_per_frame;
   j["source_cpu_us_per_frame"] = s.source_cpu_us_per_frame;
   j["source_late_frames"] = source_late_frames_;
+  j["drift"] = nlohmann::json::parse(pipeline_->drift_json());
   if (s.latency_measured) {
     double p50 = 0, p99 = 0, mx = 0;
     percentiles(processing_ns_, &p50, &p99, &mx);

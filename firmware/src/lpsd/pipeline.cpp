@@ -6,6 +6,8 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <nlohmann/json.hpp>
 #include <stdexcept>
 #include <string>
 
@@ -88,7 +90,122 @@ Pipeline::Pipeline(const map::BeaconMap& map, const camera::Rig& rig,
   comp_.resize(kMaxRecords);
   has_new_.assign(map_->beacons().size(), 0);
   fused_.reserve(resect::kMaxBeacons);
+  drift_fused_.reserve(resect::kMaxBeacons);
   per_beacon_first_.assign(map_->beacons().size(), -1);
+  make_drift();
+}
+
+void Pipeline::make_drift() {
+  drift_.reset();
+  if (!config_.drift.enabled) return;
+  std::vector<drift::Mat3> mounts;
+  for (std::size_t i = 0; i < rig_.size(); ++i) mounts.push_back(rig_.camera(i).R_body_camera);
+  try {
+    drift_ = std::make_unique<drift::DriftMonitor>(mounts, map_->beacons().size(), config_.drift);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument(std::string("pipeline: ") + e.what());
+  }
+}
+
+std::string Pipeline::drift_status(std::size_t max_chars) const {
+  if (!drift_) return "";
+  const std::string head = ",drift=" + std::string(drift::to_string(drift_->state()));
+  std::string deg = ",drift_deg=";
+  char b[48];
+  for (std::size_t k = 0; k < fronts_.size(); ++k) {
+    const drift::CameraDrift& c = drift_->camera(fronts_[k].camera);
+    if (k > 0) deg += ";";  // STATUS fields are comma-separated
+    if (c.dof == 0) {
+      deg += "-";
+      continue;
+    }
+    std::snprintf(b, sizeof b, "%.3f/%.3f", c.rotation_rad.norm() * 180 / M_PI,
+                  c.sigma_rad.maxCoeff() * 180 / M_PI);
+    deg += b;
+  }
+  return head.size() + deg.size() <= max_chars ? head + deg : head.size() <= max_chars ? head : "";
+}
+
+std::string Pipeline::drift_parameter() const {
+  if (!drift_) return "";
+  std::string v(drift::to_string(drift_->state()));
+  char b[96];
+  for (const FrontEnd& f : fronts_) {
+    const drift::CameraDrift& c = drift_->camera(f.camera);
+    std::snprintf(b, sizeof b, ";%s:%.3f/%.3f", rig_.camera(f.camera).name.c_str(),
+                  c.rotation_rad.norm() * 180 / M_PI, c.sigma_rad.maxCoeff() * 180 / M_PI);
+    v += b;
+  }
+  std::snprintf(b, sizeof b, ";rel:%.3f", drift_->max_relative_rad() * 180 / M_PI);
+  return v + b;
+}
+
+std::string Pipeline::drift_json() const {
+  if (!drift_) return "null";
+  nlohmann::json j;
+  j["state"] = std::string(drift::to_string(drift_->state()));
+  j["accumulated_s"] = drift_->accumulated_s();
+  j["chi2"] = drift_->chi2();
+  j["dof"] = drift_->dof();
+  j["variance_factor"] = drift_->variance_factor();
+  j["max_relative_deg"] = drift_->max_relative_rad() * 180 / M_PI;
+  nlohmann::json cams = nlohmann::json::object();
+  for (const FrontEnd& f : fronts_) {
+    const drift::CameraDrift& c = drift_->camera(f.camera);
+    nlohmann::json o;
+    o["rotation_deg"] = {c.rotation_rad.x() * 180 / M_PI, c.rotation_rad.y() * 180 / M_PI,
+                         c.rotation_rad.z() * 180 / M_PI};
+    nlohmann::json sg = nlohmann::json::array();
+    for (int a = 0; a < 3; ++a)
+      sg.push_back(std::isfinite(c.sigma_rad[a]) ? nlohmann::json(c.sigma_rad[a] * 180 / M_PI)
+                                                 : nlohmann::json(nullptr));
+    o["sigma_deg"] = sg;
+    o["dof"] = c.dof;
+    o["persistence"] = c.persistence;
+    o["views"] = c.views;
+    cams[rig_.camera(f.camera).name] = o;
+  }
+  j["cameras"] = cams;
+  return j.dump();
+}
+
+// Drift monitor: each camera's bearings of this epoch against the bearing a pose and the rig's
+// extrinsics predict (from the bearing's own projection centre), while moving (a parked vehicle
+// repeats one geometry). The pose is the validated fix; when the fix failed the consistency test
+// (or needed an exclusion) — what a bumped mount does to every fix once its rotation is many
+// bearing sigmas — a relaxed solve of the same bearings (sigmas x kRelax, no exclusion: the
+// same least-squares pose, a test that passes) stands in, for the monitor only.
+void Pipeline::drift_epoch(const EpochResult& e, const std::optional<filter::FilterState>& motion,
+                           const std::optional<resect::Pose>& fix_pose,
+                           std::size_t comp_count) noexcept {
+  constexpr double kRelax = 1e-3;
+  const bool moving = motion && motion->velocity_world_mps.norm() >= config_.drift.min_speed_mps;
+  std::optional<resect::Pose> pose = fix_pose;
+  if (moving && !pose && fused_.size() >= 4 &&
+      (e.resection == resect::Status::kInconsistent || e.beacons_excluded > 0)) {
+    drift_fused_.clear();
+    for (const resect::Observation& o : fused_) {
+      drift_fused_.push_back(o);
+      drift_fused_.back().sqrt_info *= kRelax;
+    }
+    resect::EstimatorOptions opts = config_.estimator;
+    opts.try_exclusion = false;
+    opts.prior_position_m = motion->pose.position_m;
+    const resect::Estimate est = resect::estimate_pose(drift_fused_, opts);
+    if (est.status == resect::Status::kOk && !est.ambiguous) pose = est.pose;
+  }
+  const bool accumulate = moving && pose;
+  if (accumulate)
+    for (std::size_t i = 0; i < comp_count; ++i) {
+      const Record& r = comp_[i];
+      const resect::Vec3& X = map_->beacons()[static_cast<std::size_t>(r.beacon)].position_m;
+      const resect::Vec3 pred = pose->R_world_body.transpose() * (X - pose->position_m) - r.origin;
+      const double info = 0.5 * (r.sqrt_info.transpose() * r.sqrt_info).trace();
+      if (info > 0)
+        drift_->add(r.camera, static_cast<std::size_t>(r.beacon), r.bearing, pred, r.origin,
+                    1.0 / std::sqrt(info));
+    }
+  drift_->close_epoch(e.t_ref_ns, accumulate);
 }
 
 void Pipeline::set_map(const map::BeaconMap& map) {
@@ -97,6 +214,7 @@ void Pipeline::set_map(const map::BeaconMap& map) {
   per_beacon_first_.assign(map_->beacons().size(), -1);
   has_new_.assign(map_->beacons().size(), 0);
   filter_.reset();
+  make_drift();  // sized for the new map's beacons
 }
 
 void Pipeline::set_filter_max_coast(double s) {
@@ -144,6 +262,7 @@ bool Pipeline::process(const source::FrameView& frame, std::size_t source_index)
     r.origin = rb->origin_body_m;
     r.sqrt_info = rb->sqrt_info;
     r.epoch = stats_.epochs;
+    r.camera = fe.camera;
   }
   if (source_index != 0 || frame.timestamp_ns < epoch_end_ns_) return false;
   close_epoch(frame);
@@ -298,6 +417,7 @@ void Pipeline::close_epoch(const source::FrameView& frame) noexcept {
   record_count_ = kept;
 
   bool validated_fix = false, degraded_fix = false;
+  std::optional<resect::Pose> drift_pose;  // the validated fix's pose
   if (fused_.size() >= 3) {
     resect::EstimatorOptions opts = config_.estimator;
     if (predicted) opts.prior_position_m = predicted->pose.position_m;
@@ -337,9 +457,14 @@ void Pipeline::close_epoch(const source::FrameView& frame) noexcept {
         validated_fix = redundant && motion_good && e.update == filter::UpdateResult::kAccepted;
         degraded_fix = !validated_fix;
       }
+      if (validated_fix) drift_pose = est.pose;
     }
   } else {
     e.resection = resect::Status::kTooFewBeacons;
+  }
+  if (drift_) {
+    drift_epoch(e, motion_known ? motion : std::nullopt, drift_pose, comp_count);
+    e.drift = drift_->state();
   }
   e.state = filter_.initialized() ? filter_.predict(e.t_ref_ns) : std::nullopt;
   if (!e.state) {

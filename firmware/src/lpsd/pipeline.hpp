@@ -30,6 +30,7 @@
 #include <memory>
 #include <optional>
 #include <span>
+#include <string>
 #include <vector>
 
 #include "camera/rig.hpp"
@@ -38,6 +39,7 @@
 #include "decode/beacon_tracker.hpp"
 #include "decode/window_controller.hpp"
 #include "detect/frame_differencer.hpp"
+#include "drift/drift_monitor.hpp"
 #include "filter/pose_filter.hpp"
 #include "map/beacon_map.hpp"
 #include "nmea/epoch_writer.hpp"
@@ -85,6 +87,9 @@ struct PipelineConfig {
   // tracker) per entry. Source 0 closes the epochs; feed the others' frames of the same instant
   // first.
   std::vector<std::size_t> camera_indices = {0};
+  // The drift monitor (drift/drift_monitor.hpp): every validated fix while moving adds each
+  // camera's bearings' residuals against the fix's pose and the rig's extrinsics.
+  drift::DriftConfig drift;
 };
 
 // What one epoch gave (the last closed epoch).
@@ -104,6 +109,7 @@ struct EpochResult {
   double chi2 = 0;
   int dof = 0;
   resect::Vec3 rpy_sigma_rad = resect::Vec3::Zero();
+  std::optional<drift::DriftState> drift;  // the drift monitor's state (absent when disabled)
 };
 
 struct PipelineStats {
@@ -148,6 +154,18 @@ class Pipeline {
   }
   std::size_t camera_of(std::size_t source_index) const { return fronts_.at(source_index).camera; }
   const PipelineConfig& config() const { return config_; }
+  // The drift monitor, indexed by rig camera (nullptr when drift.enabled is false).
+  const drift::DriftMonitor* drift() const { return drift_.get(); }
+  // STATUS fields of the drift monitor: ",drift=<state>,drift_deg=<|d|>/<sigma>;..." (per rig
+  // camera with a source, in source order; "-" when unidentifiable), only the state when the
+  // whole would not fit in max_chars; empty when disabled.
+  std::string drift_status(std::size_t max_chars) const;
+  // The read-only GET parameter `drift`: "<state>;<camera>:<|d|>/<sigma>;...;rel:<max |d_i -
+  // d_j|>" in degrees (no commas: a protocol field), e.g. "flagged;front:0.256/0.004;rear:...".
+  std::string drift_parameter() const;
+  // The run summary's "drift" object (JSON text): state, and per camera rotation_deg,
+  // sigma_deg (null when unidentifiable), chi2, dof, persistence, views. "null" when disabled.
+  std::string drift_json() const;
 
   // Runtime changes (between frames): a new map (the caller keeps it alive), epoch period.
   void set_map(const map::BeaconMap& map);
@@ -165,6 +183,7 @@ class Pipeline {
     resect::Vec3 origin = resect::Vec3::Zero();
     resect::Mat2 sqrt_info = resect::Mat2::Identity();
     std::uint64_t epoch = 0;  // the epoch it was collected in
+    std::size_t camera = 0;   // rig camera index
   };
   void close_epoch(const source::FrameView& frame) noexcept;
 
@@ -195,6 +214,11 @@ class Pipeline {
   std::int64_t utc_offset_ns_ = 0;
   EpochResult epoch_;
   PipelineStats stats_;
+  std::unique_ptr<drift::DriftMonitor> drift_;
+  std::vector<resect::Observation> drift_fused_;  // scratch: the relaxed solve's bearings
+  void make_drift();
+  void drift_epoch(const EpochResult& e, const std::optional<filter::FilterState>& motion,
+                   const std::optional<resect::Pose>& fix_pose, std::size_t comp_count) noexcept;
 };
 
 }  // namespace lps::lpsd

@@ -354,6 +354,7 @@ void write_plps(SentenceWriter& w, const Derived& d, const EpochInput& in, const
       w.field_fixed(in.protection_level_m, pl_decimals);
     else
       w.empty_field();
+    if (in.drift_letter) w.field_char(*in.drift_letter);
     const std::size_t n = w.end();
     if (n == 0 || n <= EpochWriter::kMaxProprietaryBytes) return;  // done, or overflow (seen)
     w.retract_last();  // too long: take it back and retry coarser

@@ -84,6 +84,9 @@ struct EpochInput {
   int beacons_used = 0;
   int beacons_excluded = 0;
   double protection_level_m = 0;  // infinite -> empty field
+  // The drift monitor's state letter (O ok, F flagged, U not observable): $PLPS field 15, which
+  // is left out (14 fields, as before the monitor) when there is none.
+  std::optional<char> drift_letter;
 };
 
 enum class EpochStatus : std::uint8_t { kOk, kOverBudget, kBadTime };

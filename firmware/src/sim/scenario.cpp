@@ -401,7 +401,16 @@ void parse_scene(const Parser& p, const YAML::Node& n, Scene& s) {
 }
 
 void parse_vehicle(const Parser& p, const YAML::Node& n, Vehicle& v) {
-  p.check_map(n, "vehicle", {"T_body_camera", "trajectory"});
+  p.check_map(n, "vehicle", {"T_body_camera", "trajectory", "mount_error"});
+  if (const auto m = n["mount_error"]) {
+    p.check_map(m, "vehicle.mount_error", {"camera", "rotation_deg", "start_s"});
+    MountError e;
+    if (m["camera"]) e.camera = p.text(m["camera"], "vehicle.mount_error.camera");
+    if (!m["rotation_deg"]) p.fail(m, "vehicle.mount_error.rotation_deg", "missing");
+    e.rotation_deg = p.vec3(m["rotation_deg"], "vehicle.mount_error.rotation_deg", -30, 30);
+    if (m["start_s"]) e.start_s = p.number(m["start_s"], "vehicle.mount_error.start_s", 0, 1e7);
+    v.mount_error = e;
+  }
   if (const auto m = n["T_body_camera"]) {
     p.check_map(m, "vehicle.T_body_camera", {"position_m", "rpy_deg"});
     if (m["position_m"])

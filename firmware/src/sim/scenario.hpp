@@ -208,10 +208,23 @@ struct Trajectory {
   bool hold = false;  // true: each pose holds until the next waypoint's time (static poses)
 };
 
+// A bumped mount, for the drift monitor's tests: from start_s on, the simulated camera named
+// `camera` (every camera when empty) is turned about its projection centre by the body-frame
+// rotation vector rotation_deg (x roll, y pitch, z yaw): R_body_camera_true = exp([r]x)
+// R_body_camera. lpsd keeps the calibration it was given: the true mount and the believed one now
+// differ.
+struct MountError {
+  std::string camera;
+  Eigen::Vector3d rotation_deg = Eigen::Vector3d::Zero();
+  double start_s = 0;
+};
+
 struct Vehicle {
   // T_body_camera: rpy 0 looks along body x with image right = body -y, image down = body -z.
   Eigen::Vector3d camera_position_m = Eigen::Vector3d::Zero();
   Eigen::Vector3d camera_rpy_deg = Eigen::Vector3d::Zero();
+  std::string camera_name;  // which rig camera this simulated one is (set by lpsd), for mount_error
+  std::optional<MountError> mount_error;
   Trajectory trajectory;
 };
 

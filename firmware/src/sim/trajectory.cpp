@@ -26,7 +26,13 @@ TrajectoryModel::TrajectoryModel(const Vehicle& vehicle, const Vibration& vibrat
     : traj_(vehicle.trajectory),
       vib_(vibration),
       R_body_camera_(mount_rotation(vehicle.camera_rpy_deg)),
+      R_body_camera_bumped_(R_body_camera_),
       t_body_camera_(vehicle.camera_position_m) {
+  if (const auto& e = vehicle.mount_error;
+      e && (e->camera.empty() || e->camera == vehicle.camera_name)) {
+    R_body_camera_bumped_ = exp_so3(e->rotation_deg * kDeg) * R_body_camera_;
+    bump_start_s_ = e->start_s;
+  }
   std::uint64_t x = seed ^ 0x7669627261746533ull;
   for (auto& p : phase_) p = 2 * M_PI * static_cast<double>(splitmix64(x) >> 11) * 0x1.0p-53;
   vibrates_ = vib_.amplitude_deg.norm() > 0 || vib_.translation_m.norm() > 0;
@@ -74,7 +80,8 @@ resect::Pose TrajectoryModel::body_pose(double t_s) const {
 void TrajectoryModel::camera_pose(double t_s, Eigen::Matrix3d* R_world_camera,
                                   Eigen::Vector3d* center_m) const {
   const resect::Pose b = body_pose(t_s);
-  *R_world_camera = b.R_world_body * R_body_camera_;
+  *R_world_camera =
+      b.R_world_body * (t_s >= bump_start_s_ ? R_body_camera_bumped_ : R_body_camera_);
   *center_m = b.position_m + b.R_world_body * t_body_camera_;
 }
 

@@ -4,7 +4,8 @@
 // first and after the last waypoint; in "hold" mode each pose holds until the next waypoint.
 // Vibration is a small body-frame rotation and translation, a sum of two sinusoids per axis
 // (the given frequency and 2.37 times it at half amplitude) with seeded phases: R = R_path
-// exp([dtheta]x), p = p_path + R_path dp.
+// exp([dtheta]x), p = p_path + R_path dp. A vehicle.mount_error for this camera turns its
+// mount from its start time on: R_body_camera = exp([r]x) R_body_camera (scenario.hpp).
 #pragma once
 
 #include <array>
@@ -28,6 +29,8 @@ class TrajectoryModel {
   const Trajectory& traj_;
   Vibration vib_;
   Eigen::Matrix3d R_body_camera_;
+  Eigen::Matrix3d R_body_camera_bumped_;  // after mount_error's start (same when none)
+  double bump_start_s_ = 1e300;
   Eigen::Vector3d t_body_camera_;
   std::array<double, 12> phase_{};
   bool vibrates_ = false;
