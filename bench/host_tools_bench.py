@@ -22,6 +22,7 @@ import argparse
 import json
 import os
 import select
+import signal
 import subprocess
 import sys
 import tempfile
@@ -154,7 +155,10 @@ def bench_log(seconds: float, lps: Path) -> dict:
 
 
 class PacedLink:
-    """Two ptys joined at a line rate, both ways: `path` is the host's end, `device` lpsd's."""
+    """Two ptys joined at a line rate, both ways: `path` is the host's end, `device` lpsd's.
+
+    The relay runs in a child process of its own, so it neither waits for nor slows the host
+    tool's interpreter: it stands in for the UARTs, which take no CPU from the host."""
 
     PIECE = 64  # bytes a time: 0.7 ms of line at 921600 baud
 
@@ -165,13 +169,19 @@ class PacedLink:
         self.path = os.ttyname(self._slave)
         self.dev = os.open(device, os.O_RDWR | os.O_NOCTTY)
         tty.setraw(self.dev)
-        self.stop = threading.Event()
-        self.threads = [
-            threading.Thread(target=self._forward, args=(self.master, self.dev), daemon=True),
-            threading.Thread(target=self._forward, args=(self.dev, self.master), daemon=True),
-        ]
-        for t in self.threads:
-            t.start()
+        self.child = os.fork()
+        if self.child == 0:  # the relay; ends when the parent kills it
+            try:
+                threads = [
+                    threading.Thread(target=self._forward, args=(self.master, self.dev)),
+                    threading.Thread(target=self._forward, args=(self.dev, self.master)),
+                ]
+                for t in threads:
+                    t.start()
+                for t in threads:
+                    t.join()
+            finally:
+                os._exit(0)
 
     def _forward(self, src: int, dst: int) -> None:
         # Bytes already waiting when the line frees up were queued while it was busy: they go
@@ -179,7 +189,7 @@ class PacedLink:
         # sleep overshoot is not charged to the protocol); after an idle line, from now.
         os.set_blocking(src, False)
         line_free = time.monotonic()  # when the line has sent everything queued so far
-        while not self.stop.is_set():
+        while True:
             try:
                 data = os.read(src, self.PIECE)
             except BlockingIOError:
@@ -202,9 +212,8 @@ class PacedLink:
                     return
 
     def close(self) -> None:
-        self.stop.set()
-        for t in self.threads:
-            t.join(timeout=2)
+        os.kill(self.child, signal.SIGTERM)
+        os.waitpid(self.child, 0)
         for fd in (self.master, self._slave, self.dev):
             os.close(fd)
 
