@@ -7,6 +7,9 @@ horizontal RMS and heading RMS of validated (GGA quality 4) fixes against the tr
 of validated epochs, latency p50/p99 (frame timestamp to write() returned, measured by lpsd),
 lpsd's CPU (the whole process, and the pipeline alone: the process also renders the simulated
 camera, which a real unit does not), RSS at start and end (a soak: --seconds 600).
+Beside it, the peer the latency is judged against: a thread of this machine that does nothing
+but sleep 1 ms to absolute deadlines (SCHED_FIFO when permitted, as lpsd's loop) counts its
+wake-ups more than 5 and 20 ms late -- what the machine, not lpsd, costs.
 Usage: python bench/lpsd_bench.py --build build [--seconds 60]
 """
 
@@ -14,12 +17,14 @@ from __future__ import annotations
 
 import argparse
 import csv
+import ctypes
 import json
 import math
 import os
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from pathlib import Path
 
@@ -43,6 +48,44 @@ def proc_sample(pid: int) -> tuple[float, int]:
             if line.startswith("VmRSS:"):
                 rss = int(line.split()[1]) * 1024
     return cpu, rss
+
+
+class WakeLatency(threading.Thread):
+    """Sleeps 1 ms to absolute CLOCK_MONOTONIC deadlines until stopped; records how late it woke."""
+
+    def __init__(self) -> None:
+        super().__init__(daemon=True)
+        self.stop = threading.Event()
+        self.wakeups = 0
+        self.late5 = 0
+        self.late20 = 0
+        self.max_late_ms = 0.0
+        self.fifo = False
+
+    def run(self) -> None:
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(20))
+            self.fifo = True
+        except (PermissionError, OSError, AttributeError):
+            pass
+        libc = ctypes.CDLL(None, use_errno=True)
+
+        class Timespec(ctypes.Structure):
+            _fields_ = [("tv_sec", ctypes.c_long), ("tv_nsec", ctypes.c_long)]
+
+        clock_monotonic, timer_abstime = 1, 1
+        deadline = time.clock_gettime_ns(time.CLOCK_MONOTONIC)
+        while not self.stop.is_set():
+            deadline += 1_000_000
+            ts = Timespec(deadline // 10**9, deadline % 10**9)
+            libc.clock_nanosleep(clock_monotonic, timer_abstime, ctypes.byref(ts), None)
+            late_ms = (time.clock_gettime_ns(time.CLOCK_MONOTONIC) - deadline) / 1e6
+            self.wakeups += 1
+            self.late5 += late_ms > 5
+            self.late20 += late_ms > 20
+            self.max_late_ms = max(self.max_late_ms, late_ms)
+            if late_ms > 1:  # a stall: carry on from now, not with a burst of catch-up wake-ups
+                deadline = time.clock_gettime_ns(time.CLOCK_MONOTONIC)
 
 
 def tod_cs(field: str) -> int:
@@ -113,6 +156,8 @@ def main() -> int:
             "--truth",
             str(truth),
         ]
+        peer = WakeLatency()
+        peer.start()
         p = subprocess.Popen(cmd, stderr=subprocess.PIPE, text=True)
         samples = []
         t0 = time.monotonic()
@@ -123,6 +168,8 @@ def main() -> int:
                 break
             time.sleep(1.0)
         err = p.communicate()[1]
+        peer.stop.set()
+        peer.join()
         if p.returncode != 0:
             print(err, file=sys.stderr)
             return 1
@@ -149,12 +196,29 @@ def main() -> int:
             "",
         ),
         (
+            "  frames rendered late / dropped (producers)",
+            f"{summary.get('producer_late_frames', 0)} / "
+            f"{summary.get('producer_dropped_frames', 0)}",
+            "",
+        ),
+        (
+            "  peer: 1 ms sleeper wake-ups > 5 / > 20 ms late",
+            f"{peer.late5} / {peer.late20} of {peer.wakeups}",
+            "",
+        ),
+        ("  peer: latest wake-up", f"{peer.max_late_ms:.1f} ms", ""),
+        (
             "processing p50 (frame ready -> written)",
             f"{summary.get('processing_p50_ms', math.nan):.2f} ms",
             "",
         ),
         ("processing p99", f"{summary.get('processing_p99_ms', math.nan):.2f} ms", "<= 20 ms"),
         ("CPU, whole process (renders too)", f"{100 * cpu:.1f} % of a core", ""),
+        (
+            "CPU, rendering (producer threads)",
+            f"{100 * summary['source_cpu_us_per_frame'] * 1e-6 * fps:.1f} % of a core",
+            "",
+        ),
         ("CPU, pipeline alone (both cameras)", f"{100 * pipe_share:.1f} % of a core", "<= 25 %"),
         (
             "RSS after 5 s / at the end",
@@ -166,6 +230,7 @@ def main() -> int:
         print(
             f"  {name:<34}{value:>22}   target {target}" if target else f"  {name:<34}{value:>22}"
         )
+    print(f"  peer sleeper scheduling: {'SCHED_FIFO 20' if peer.fifo else 'normal'}")
     print(f"  epochs by quality: {acc['quality']}; lpsd summary: {json.dumps(summary)}")
     return 0
 

@@ -24,6 +24,7 @@
 #include "source/libcamera_source.hpp"
 #endif
 #include "source/replay_source.hpp"
+#include "source/threaded_source.hpp"
 
 namespace lps::lpsd {
 namespace {
@@ -191,7 +192,19 @@ Daemon::Daemon(const DaemonOptions& options) : options_(options) {
           sk.seed = s.seed + 1000003ull * k;
         }
         sk.vehicle.camera_name = rc.name;  // vehicle.mount_error names the camera it bumps
-        sources_.push_back(std::make_unique<sim::SyntheticCamera>(sk));
+        // Each simulated camera renders in its own producer thread into a pool of frame
+        // buffers and releases a frame when its readout would end, as a real camera does.
+        source::ThreadedSourceConfig tc;
+        tc.realtime = config_.source.pace == Pacing::kRealtime;
+        tc.readout_line_ns = static_cast<std::int64_t>(std::llround(readout_line_ns_));
+        // 32 buffers: rendering runs up to 100 ms ahead at 300 fps, so a stall of the rendering
+        // thread shorter than that delays no frame (0.28 MB resident each with the 1456x96
+        // window). On the shared 2-core VM threads stall for 50-150 ms at times (docs/lpsd.md).
+        tc.pool_frames = 32;
+        auto threaded = std::make_unique<source::ThreadedSource>(
+            std::make_unique<sim::SyntheticCamera>(sk), tc);
+        producers_.push_back(threaded.get());
+        sources_.push_back(std::move(threaded));
       }
       source_text_ = "synthetic";
       trajectory_ = std::make_unique<sim::TrajectoryModel>(s.vehicle, s.scene.vibration, s.seed);
@@ -708,6 +721,28 @@ void Daemon::write_epoch(std::int64_t frame_timestamp_ns) {
   }
 }
 
+// Paced in real time, the frames of camera k whose readout ends by source 0's frame's (plus 1 ms
+// for the cameras' frame jitter): the same instant, without waiting for a later frame (a camera
+// one frame ahead of source 0 after a drop must not hold source 0's epoch back by a frame
+// period) and without running ahead of source 0 when lpsd is behind. Paced asap, one frame per
+// source-0 frame (the sources render in lock-step: runs repeat).
+void Daemon::process_other_camera(std::size_t k, std::int64_t release0_ns) {
+  for (int taken = 0; taken < 8; ++taken) {
+    const std::int64_t c2 = clock_ns(CLOCK_THREAD_CPUTIME_ID);
+    const source::NextStatus sk =
+        realtime_ && k < producers_.size()
+            ? producers_[k]->next_released_by(release0_ns + 1'000'000, &other_view_)
+            : sources_[k]->next(std::chrono::milliseconds(20), &other_view_);
+    source_cpu_ns_ += clock_ns(CLOCK_THREAD_CPUTIME_ID) - c2;
+    if (sk != source::NextStatus::kFrame) return;
+    const std::int64_t c3 = clock_ns(CLOCK_THREAD_CPUTIME_ID);
+    pipeline_->process(other_view_, k);
+    pipeline_cpu_ns_ += clock_ns(CLOCK_THREAD_CPUTIME_ID) - c3;
+    if (observations_) log_observations(k);
+    if (!realtime_) return;
+  }
+}
+
 void Daemon::service_link(std::int64_t now_ns) {
   std::array<std::uint8_t, 512> buf{};
   for (int rounds = 0; rounds < 8; ++rounds) {
@@ -792,16 +827,9 @@ RunSummary Daemon::run(const std::atomic<bool>& stop) {
     }
     ++summary_.frames;
     // The other cameras' frames of this instant first: source 0's frame closes the epoch.
-    for (std::size_t k = 1; k < sources_.size(); ++k) {
-      const std::int64_t c2 = clock_ns(CLOCK_THREAD_CPUTIME_ID);
-      const source::NextStatus sk = sources_[k]->next(std::chrono::milliseconds(20), &other_view_);
-      source_cpu_ns_ += clock_ns(CLOCK_THREAD_CPUTIME_ID) - c2;
-      if (sk != source::NextStatus::kFrame) continue;
-      const std::int64_t c3 = clock_ns(CLOCK_THREAD_CPUTIME_ID);
-      pipeline_->process(other_view_, k);
-      pipeline_cpu_ns_ += clock_ns(CLOCK_THREAD_CPUTIME_ID) - c3;
-      if (observations_) log_observations(k);
-    }
+    const std::int64_t release0 = view.timestamp_ns + source_offset_ns_ + view.exposure_ns +
+                                  static_cast<std::int64_t>(view.height * readout_line_ns_);
+    for (std::size_t k = 1; k < sources_.size(); ++k) process_other_camera(k, release0);
     const std::int64_t c1 = clock_ns(CLOCK_THREAD_CPUTIME_ID);
     const bool closed = pipeline_->process(view, 0);
     pipeline_cpu_ns_ += clock_ns(CLOCK_THREAD_CPUTIME_ID) - c1;
@@ -820,6 +848,7 @@ RunSummary Daemon::run(const std::atomic<bool>& stop) {
     }
   }
   for (auto& src : sources_) src->stop();
+  for (const source::ThreadedSource* p : producers_) source_cpu_ns_ += p->producer_cpu_ns();
   RunSummary s = summary_;
   s.frames = pipeline_->stats().frames;
   latency_percentiles(&s.latency_p50_ms, &s.latency_p99_ms, &s.latency_max_ms);
@@ -857,6 +886,15 @@ std::string Daemon::summary_json(const RunSummary& s) const {
   j["source_cpu_us_per_frame"] = s.source_cpu_us_per_frame;
   j["source_late_frames"] = source_late_frames_;
   j["drift"] = nlohmann::json::parse(pipeline_->drift_json());
+  if (!producers_.empty()) {
+    std::uint64_t late = 0, dropped = 0;
+    for (const source::ThreadedSource* p : producers_) {
+      late += p->late_frames();
+      dropped += p->dropped_frames();
+    }
+    j["producer_late_frames"] = late;
+    j["producer_dropped_frames"] = dropped;
+  }
   if (s.latency_measured) {
     double p50 = 0, p99 = 0, mx = 0;
     percentiles(processing_ns_, &p50, &p99, &mx);

@@ -35,6 +35,7 @@
 #include "sim/scenario.hpp"
 #include "sim/trajectory.hpp"
 #include "source/frame_source.hpp"
+#include "source/threaded_source.hpp"
 
 namespace lps::lpsd {
 
@@ -57,7 +58,8 @@ struct RunSummary {
   double latency_p50_ms = 0, latency_p99_ms = 0, latency_max_ms = 0;
   bool latency_measured = false;
   double pipeline_cpu_us_per_frame = 0;  // this thread's CPU in Pipeline::process per frame
-  double source_cpu_us_per_frame = 0;    // and in the source's next() (the simulator renders)
+  double source_cpu_us_per_frame = 0;    // the source's: next() and its producer threads
+                                         // (the simulator renders)
   int exit_code = 0;
 };
 
@@ -86,6 +88,7 @@ class Daemon : private protocol::MaintenanceBackend {
   void emit_no_fix(std::int64_t now_ns);
   void write_epoch(std::int64_t frame_timestamp_ns);
   void service_link(std::int64_t now_ns);
+  void process_other_camera(std::size_t k, std::int64_t release0_ns);
   bool apply_output(const nmea::OutputConfig& out, double rate_hz);
   void latency_percentiles(double* p50, double* p99, double* max) const;
   void percentiles(const std::array<std::int64_t, 4096>& ring, double* p50, double* p99,
@@ -104,6 +107,7 @@ class Daemon : private protocol::MaintenanceBackend {
   std::unique_ptr<camera::Rig> rig_;
   std::vector<std::unique_ptr<source::FrameSource>> sources_;  // one per source camera
   std::vector<std::size_t> camera_indices_;                    // their rig cameras
+  std::vector<source::ThreadedSource*> producers_;  // the simulated cameras' threads (in sources_)
   source::FrameView other_view_;
   DetectionParams det_;
   std::unique_ptr<Pipeline> pipeline_;

@@ -22,13 +22,19 @@
 // 4. Sensor: Poisson photo-electrons (noise.hpp), clipped at full well, plus Gaussian read
 //    noise, times the conversion gain, plus the black level, rounded and clipped to bit_depth.
 // The position of a spot is frozen over one exposure (motion blur within 0.2-5 ms is not drawn).
-// All buffers are sized at start(); next() does not allocate.
+// All buffers are sized at start(); next() does not allocate. The full-sensor buffers (the ray
+// table, background, sources, pixels) are reserved as untouched zero pages: only the rows a
+// readout window uses become resident (a 1456x96 window: 3.5 of 41 MB), and a pixel outside
+// the window (a beacon's background) is unprojected on the fly with the table's arithmetic.
 #include "sim/synthetic_camera.hpp"
 
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <new>
 #include <string>
+
+#include <sys/mman.h>
 
 #include "sim/beacon_clock.hpp"
 #include "sim/noise.hpp"
@@ -54,6 +60,39 @@ std::uint64_t mix_seed(std::uint64_t seed, std::uint64_t seq, std::uint64_t stre
   splitmix64(x);
   return splitmix64(x);
 }
+
+// A zero-filled array of n elements on private anonymous pages: a page is resident only once
+// written, so a full-sensor buffer of which a window uses a band costs the band.
+template <typename T>
+class ZeroPages {
+ public:
+  ZeroPages() = default;
+  ZeroPages(const ZeroPages&) = delete;
+  ZeroPages& operator=(const ZeroPages&) = delete;
+  ~ZeroPages() { release(); }
+  void assign(std::size_t n) {
+    release();
+    if (n == 0) return;
+    void* p =
+        ::mmap(nullptr, n * sizeof(T), PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    if (p == MAP_FAILED) throw std::bad_alloc();
+    data_ = static_cast<T*>(p);
+    n_ = n;
+  }
+  T* data() { return data_; }
+  const T* data() const { return data_; }
+  T& operator[](std::size_t i) { return data_[i]; }
+  const T& operator[](std::size_t i) const { return data_[i]; }
+
+ private:
+  void release() {
+    if (data_) ::munmap(data_, n_ * sizeof(T));
+    data_ = nullptr;
+    n_ = 0;
+  }
+  T* data_ = nullptr;
+  std::size_t n_ = 0;
+};
 
 // Pixel-area integral of a unit 1-D Gaussian centred at c: weight of pixel i (centre at i).
 inline double pixel_weight(int i, double c, double inv_sqrt2_sigma) {
@@ -83,11 +122,12 @@ struct SyntheticCamera::Impl {
   std::string error;
 
   // Static, full sensor: camera-frame unit rays and solid angles (0 where the model is invalid).
-  std::vector<float> rx, ry, rz, omega;
+  // Filled row by row for the rows a window reads (ensure_rows).
+  ZeroPages<float> rx, ry, rz, omega;
   std::vector<std::uint8_t> row_ready;
   // Per frame, window-sized use of full-sensor capacity.
-  std::vector<float> bg, extra;
-  std::vector<std::uint16_t> pixels;
+  ZeroPages<float> bg, extra;
+  ZeroPages<std::uint16_t> pixels;
   std::vector<Box> touched;
   bool touched_overflow = false;
   std::vector<float> aureole;  // sky electrons/s/sr by cos(angle to sun)
@@ -127,14 +167,14 @@ struct SyntheticCamera::Impl {
   void precompute() {
     const int W = s.sensor.width, H = s.sensor.height;
     const std::size_t n = static_cast<std::size_t>(W) * H;
-    rx.assign(n, 0);
-    ry.assign(n, 0);
-    rz.assign(n, 0);
-    omega.assign(n, 0);
+    rx.assign(n);
+    ry.assign(n);
+    rz.assign(n);
+    omega.assign(n);
     row_ready.assign(static_cast<std::size_t>(H), 0);
-    bg.assign(n, 0);
-    extra.assign(n, 0);
-    pixels.assign(n, 0);
+    bg.assign(n);
+    extra.assign(n);
+    pixels.assign(n);
     touched.reserve(s.beacons.beacons.size() + s.scene.flicker_lights.size() + kMaxGlints + 8);
     aureole.resize(kAureoleBins);
     const auto& sky = s.scene.sky;
@@ -164,22 +204,33 @@ struct SyntheticCamera::Impl {
     skipped.assign(kMaxSkippedTruths, truth);
   }
 
+  // The camera ray (unit, camera frame) and solid angle of pixel (u, v) as the ray table
+  // stores them (floats); all zero where the model does not unproject.
+  struct Ray {
+    float x = 0, y = 0, z = 0, omega = 0;
+  };
+  Ray ray_of(int u, int v) const {
+    camera::Vec3 r;
+    camera::Mat32 J;
+    if (!s.camera_model->unproject(camera::Vec2(u, v), &r, &J)) return {};
+    return {static_cast<float>(r.x()), static_cast<float>(r.y()), static_cast<float>(r.z()),
+            static_cast<float>(J.col(0).cross(J.col(1)).norm())};
+  }
+
   // Unprojects the rows [y0, y1] of the ray table the first time a window needs them (the
-  // table is allocated at start; filling it lazily keeps start-up fast).
+  // table is reserved at start; only the rows filled become resident).
   void ensure_rows(int y0, int y1) {
     const int W = s.sensor.width;
-    const auto& cam = *s.camera_model;
     for (int v = y0; v <= y1; ++v) {
       if (row_ready[v]) continue;
       for (int u = 0; u < W; ++u) {
-        camera::Vec3 r;
-        camera::Mat32 J;
-        if (!cam.unproject(camera::Vec2(u, v), &r, &J)) continue;
+        const Ray r = ray_of(u, v);
+        if (r.x == 0 && r.y == 0 && r.z == 0 && r.omega == 0) continue;
         const std::size_t i = static_cast<std::size_t>(v) * W + u;
-        rx[i] = static_cast<float>(r.x());
-        ry[i] = static_cast<float>(r.y());
-        rz[i] = static_cast<float>(r.z());
-        omega[i] = static_cast<float>(J.col(0).cross(J.col(1)).norm());
+        rx[i] = r.x;
+        ry[i] = r.y;
+        rz[i] = r.z;
+        omega[i] = r.omega;
       }
       row_ready[v] = 1;
     }
@@ -224,15 +275,19 @@ struct SyntheticCamera::Impl {
   }
 
   // Mean background electrons per second of a full-sensor pixel, for this frame's camera pose.
+  // A row the window does not read is not tabulated: its ray is unprojected here (the same
+  // floats), so a beacon anywhere on the sensor does not make its row resident.
   double background_rate(std::size_t i) {
-    ensure_rows(static_cast<int>(i / s.sensor.width), static_cast<int>(i / s.sensor.width));
-    const double om = omega[i];
+    const int v = static_cast<int>(i / s.sensor.width);
+    const Ray ray = row_ready[v] ? Ray{rx[i], ry[i], rz[i], omega[i]}
+                                 : ray_of(static_cast<int>(i % s.sensor.width), v);
+    const double om = ray.omega;
     if (om <= 0) return 0;
-    const Eigen::Vector3d r(rx[i], ry[i], rz[i]);
+    const Eigen::Vector3d r(ray.x, ray.y, ray.z);
     const Eigen::Vector3d d = R_wc * r;
     if (d.z() < 0) {
       const float f =
-          s.scene.shadows.empty() ? 1.f : shadow_at(rx[i], ry[i], rz[i], static_cast<float>(d.z()));
+          s.scene.shadows.empty() ? 1.f : shadow_at(ray.x, ray.y, ray.z, static_cast<float>(d.z()));
       return om * photo.ground_e_per_s_sr() * f;
     }
     const double c = d.dot(sun_w);

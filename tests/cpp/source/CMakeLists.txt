@@ -6,6 +6,8 @@ if(LPS_WITH_HARDWARE)
   list(APPEND _source_tests libcamera_source_test.cpp)
 endif()
 lps_add_test(test_source SOURCES ${_source_tests} LIBS lps_source)
+# The producer-thread source over the real synthetic camera.
+lps_add_test(test_threaded_source SOURCES threaded_source_test.cpp LIBS lps_source lps_sim)
 
 if(LPS_WITH_HARDWARE)
   # lps-camera-info: a clear answer with or without a camera, and bad options named.
