@@ -21,7 +21,10 @@
 // state at t_ref is the epoch's output. Integrity of the output: validated (a fix with redundancy
 // that passed the test and the filter's gate), degraded (no redundancy, or after an exclusion),
 // coasting (no accepted fix this epoch; the filter's prediction within its max_coast_s), no fix
-// (otherwise: nothing is output but the state). Allocation: all storage is sized at construction;
+// (otherwise: nothing is output but the state). Each epoch then feeds the drift monitor
+// (drift/drift_monitor.hpp): every camera's compensated bearings against the validated fix's pose
+// (or, when the fix failed the consistency test, a relaxed solve of the same bearings) while
+// moving; its state is the epoch's `drift`. Allocation: all storage is sized at construction;
 // process() never allocates.
 #pragma once
 
