@@ -459,11 +459,12 @@ def cobs_encode(block: bytes) -> bytes:
 
 
 def binary_chunk_frame(seq: int, payload: bytes) -> bytes:
-    """0x00 COBS('C' seq:u32le payload crc32:u32le) 0x00 (docs/protocol.md, "Binary chunks")."""
+    """0x00 0xA5 COBS('C' seq:u32le payload crc32:u32le) 0x00 (docs/protocol.md, "Binary
+    chunks")."""
     if not 0 < len(payload) <= MAX_BINARY_CHUNK_BYTES:
         raise ValueError(f"a binary chunk carries 1..{MAX_BINARY_CHUNK_BYTES} bytes")
     block = b"C" + struct.pack("<I", seq) + payload
-    return b"\0" + cobs_encode(block + struct.pack("<I", zlib.crc32(block))) + b"\0"
+    return b"\0\xa5" + cobs_encode(block + struct.pack("<I", zlib.crc32(block))) + b"\0"
 
 
 def upload(

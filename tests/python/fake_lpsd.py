@@ -87,6 +87,7 @@ class FakeServer:
         self.protocol = protocol
         self._frame: bytearray | None = None  # a binary chunk frame being received
         self._frame_last_s = 0.0
+        self._after_zero = False  # the last byte was a 0x00 outside a frame
         self.unlocked_at: float | None = None
         self.upload: dict | None = None
         self.files: dict[str, bytes] = {}  # without a store directory
@@ -111,14 +112,19 @@ class FakeServer:
                     if reply:
                         out.append(reply)
                     continue
-                if self._frame:
-                    reply = self._frame_done(bytes(self._frame), now_s)
-                    self._frame = None
-                    if reply:
-                        out.append(reply)
+                reply = self._frame_done(bytes(self._frame), now_s)
+                self._frame = None
+                self._after_zero = True  # this 0x00 may open the next frame too
+                if reply:
+                    out.append(reply)
                 continue
+            if self._after_zero:
+                self._after_zero = False
+                if byte == 0xA5:  # 0x00 0xA5 opens a binary frame
+                    self._frame = bytearray()
+                    continue
             if byte == 0 and self.protocol >= 2:
-                self._frame, self._line = bytearray(), None
+                self._after_zero, self._line = True, None
                 continue
             if byte == 0x24:  # '$' always starts a new sentence
                 self._line, self._too_long = bytearray(b"$"), False

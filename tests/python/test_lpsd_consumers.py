@@ -535,7 +535,7 @@ def test_garbage_on_the_port_does_not_stop_the_stream(lps_bin, tmp_path):
     send += b"$PLPSC,FROB*00\r\n".replace(b"00", f"{_xor(b'PLPSC,FROB'):02X}".encode())
     expected.append("$PLPSA,FROB,NAK,4,UNKNOWN_COMMAND")  # checksum checked by check_sentence
     send += b"$PLPSC,VERSION*2A\r\n"
-    expected.append("$PLPSA,VERSION,ACK,lpsd 0.1.0,1*66\r\n")
+    expected.append("$PLPSA,VERSION,ACK,lpsd 0.1.0,2*65\r\n")
 
     lpsd = Lpsd(lps_bin("lpsd"), tmp_path, write_config(tmp_path), duration_s=7)
     try:
@@ -557,7 +557,7 @@ def test_garbage_on_the_port_does_not_stop_the_stream(lps_bin, tmp_path):
     assert len(replies) == len(expected), replies
     for got, want in zip(replies, expected, strict=True):
         if want.startswith("$PLPSA,VERSION,ACK,"):  # the vectors' server is not lpsd's version
-            assert re.match(r"^\$PLPSA,VERSION,ACK,lpsd [0-9.]+,1\*", got), got
+            assert re.match(r"^\$PLPSA,VERSION,ACK,lpsd [0-9.]+,2\*", got), got
         elif "*" not in want:
             assert got.startswith(want), got
         else:

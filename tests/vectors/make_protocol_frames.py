@@ -90,7 +90,7 @@ def binary_frame(seq: int, payload: bytes, damage: bool = False, kind: bytes = b
     block += struct.pack("<I", zlib.crc32(block))
     if damage:  # one bit flipped on the line, after the CRC was computed
         block = block[:9] + bytes([block[9] ^ 0x10]) + block[10:]
-    return b"\0" + cobs(block) + b"\0"
+    return b"\0\xa5" + cobs(block) + b"\0"
 
 
 def build_binary() -> dict:
@@ -122,11 +122,12 @@ def build_binary() -> dict:
     step("damaged frame", binary_frame(1, parts[1], damage=True), [nak("ERR", 1, "CHECKSUM")])
     cut = binary_frame(1, parts[1])[:-400]
     step(
-        "frame cut short: it and the next frame are lost",
+        "frame cut short: the next frame's opening 0x00 ends it, and the next frame counts",
         cut + binary_frame(1, parts[1]),
-        [nak("ERR", 2, "MALFORMED")],  # its last COBS group runs past the end
+        # the cut frame's last COBS group runs past its end
+        [nak("ERR", 2, "MALFORMED"), ack("CHUNK", "1")],
     )
-    step("frame 1, resynchronised", binary_frame(1, parts[1]), [ack("CHUNK", "1")])
+    step("frame 1 again: acknowledged, not written", binary_frame(1, parts[1]), [ack("CHUNK", "1")])
     step(
         "a text chunk in a binary upload",
         chunk_request(2, parts[2][:CHUNK_BYTES]).encode(),
@@ -137,10 +138,15 @@ def build_binary() -> dict:
         binary_frame(2, parts[2], kind=b"X"),
         [nak("ERR", 4, "UNKNOWN_COMMAND")],
     )
-    step("not COBS", b"\0\x09abc\0", [nak("ERR", 2, "MALFORMED")])
+    step("not COBS", b"\0\xa5\x09abc\0", [nak("ERR", 2, "MALFORMED")])
+    step(
+        "a stray 0x00 (a line break) does not open a frame",
+        b"\0" + request("VERSION").encode(),
+        [ack("VERSION", VERSION, PROTOCOL_VERSION)],
+    )
     step(
         "a frame longer than any: refused at its 1039th byte, then sentences again",
-        b"\0" + b"\x01" * 2000 + request("VERSION").encode(),
+        b"\0\xa5" + b"\x01" * 2000 + request("VERSION").encode(),
         [nak("ERR", 3, "TOO_LONG"), ack("VERSION", VERSION, PROTOCOL_VERSION)],
     )
     step(

@@ -79,7 +79,7 @@ std::optional<std::size_t> encode_chunk_frame(std::uint32_t seq,
                                               std::span<const std::uint8_t> payload,
                                               std::span<std::uint8_t> out) {
   if (payload.empty() || payload.size() > kMaxBinaryChunkBytes) return std::nullopt;
-  if (out.size() < cobs_max_encoded(kChunkFrameHeader + payload.size() + kChunkFrameTrailer) + 2)
+  if (out.size() < cobs_max_encoded(kChunkFrameHeader + payload.size() + kChunkFrameTrailer) + 3)
     return std::nullopt;
   std::array<std::uint8_t, kMaxChunkFrameDecoded> block{};
   block[0] = kChunkFrameType;
@@ -88,11 +88,12 @@ std::optional<std::size_t> encode_chunk_frame(std::uint32_t seq,
   const std::size_t body = kChunkFrameHeader + payload.size();
   put_u32(block.data() + body, crc32(std::span<const std::uint8_t>(block.data(), body)));
   out[0] = kFrameDelimiter;
+  out[1] = kFrameMarker;
   const auto n = cobs_encode(std::span<const std::uint8_t>(block.data(), body + kChunkFrameTrailer),
-                             out.subspan(1));
+                             out.subspan(2));
   if (!n) return std::nullopt;
-  out[1 + *n] = kFrameDelimiter;
-  return *n + 2;
+  out[2 + *n] = kFrameDelimiter;
+  return *n + 3;
 }
 
 }  // namespace lps::protocol

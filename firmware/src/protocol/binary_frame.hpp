@@ -3,14 +3,16 @@
 //
 // A chunk in a $PLPSC,CHUNK sentence travels as base64 (4 characters per 3 bytes) in a sentence
 // capped at 256 bytes: 1.6 wire bytes per file byte. A binary chunk frame carries up to
-// kMaxBinaryChunkBytes raw bytes for about 1.5 % overhead:
+// kMaxBinaryChunkBytes raw bytes for 1.7 % overhead:
 //
-//   0x00  COBS( 'C'  seq (u32 little-endian)  payload (1..1024 bytes)  crc32 (u32 LE) )  0x00
+//   0x00 0xA5  COBS( 'C'  seq (u32 little-endian)  payload (1..1024 bytes)  crc32 (u32 LE) )  0x00
 //
 // The CRC-32 (zlib's) covers the type byte, the sequence number and the payload. COBS
 // (Consistent Overhead Byte Stuffing, Cheshire & Baker 1999) removes every 0x00 from the block,
 // so 0x00 only ever delimits frames, and no NMEA sentence contains one: a receiver tells the two
-// apart by that byte alone, and a frame cut short or damaged costs that frame, never the next.
+// apart by that byte, and a frame cut short or damaged costs that frame, never the next. The
+// marker 0xA5 after the opening 0x00 (no sentence byte, and not what a line break condition
+// reads as) keeps a stray 0x00 of line noise from opening a frame that would swallow requests.
 // Pure functions over caller-owned buffers; nothing allocates.
 #pragma once
 
@@ -22,6 +24,7 @@
 namespace lps::protocol {
 
 inline constexpr std::uint8_t kFrameDelimiter = 0x00;
+inline constexpr std::uint8_t kFrameMarker = 0xA5;
 inline constexpr std::uint8_t kChunkFrameType = 'C';
 inline constexpr std::size_t kMaxBinaryChunkBytes = 1024;
 inline constexpr std::size_t kChunkFrameHeader = 1 + 4;  // type, sequence number
@@ -59,9 +62,9 @@ struct ChunkFrame {
 // Checks a decoded block: length, type byte, CRC. On success `frame` views into `block`.
 ChunkFrameError parse_chunk_frame(std::span<const std::uint8_t> block, ChunkFrame& frame);
 
-// Writes the whole frame, delimiters included, into `out` (at least kMaxChunkFrameEncoded + 2
-// bytes); returns its length, or nullopt for an empty or oversize payload. The host side of the
-// format, for tests, the fuzz target and tools.
+// Writes the whole frame, delimiters and marker included, into `out` (at least
+// kMaxChunkFrameEncoded + 3 bytes); returns its length, or nullopt for an empty or oversize
+// payload. The host side of the format, for tests, the fuzz target and tools.
 std::optional<std::size_t> encode_chunk_frame(std::uint32_t seq,
                                               std::span<const std::uint8_t> payload,
                                               std::span<std::uint8_t> out);

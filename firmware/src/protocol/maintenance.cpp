@@ -161,16 +161,24 @@ std::string_view MaintenanceServer::feed(std::uint8_t byte, std::int64_t now_ns)
       frame_overflow_ = true;
       return binary_frame(now_ns);
     }
-    if (frame_len_ == 0 && !frame_overflow_) return {};  // back-to-back delimiters: no frame
     in_frame_ = false;
+    after_delimiter_ = true;  // this 0x00 may also open the next frame
     return binary_frame(now_ns);
   }
-  if (byte == kFrameDelimiter) {  // never inside a sentence: a binary frame starts
+  if (after_delimiter_) {
+    after_delimiter_ = false;
+    if (byte == kFrameMarker) {  // 0x00 0xA5: a binary frame starts
+      in_frame_ = true;
+      frame_overflow_ = false;
+      frame_len_ = 0;
+      frame_last_ns_ = now_ns;
+      return {};
+    }
+    // A stray 0x00 (a line break condition reads as one): the byte after it is text again.
+  }
+  if (byte == kFrameDelimiter) {  // never inside a sentence
     parser_.reset();
-    in_frame_ = true;
-    frame_overflow_ = false;
-    frame_len_ = 0;
-    frame_last_ns_ = now_ns;
+    after_delimiter_ = true;
     return {};
   }
   const ParseEvent e = parser_.feed(byte);

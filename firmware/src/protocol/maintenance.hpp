@@ -100,7 +100,7 @@ class MaintenanceServer {
 
   // Feeds one received byte. Returns a complete reply sentence ("$PLPSA,...*HH\r\n") to send, or
   // an empty view. Sentences other than $PLPSC (e.g. NMEA traffic) are ignored without a reply.
-  // A 0x00 byte starts (and the next one ends) a binary chunk frame, answered like a CHUNK.
+  // 0x00 0xA5 starts a binary chunk frame and the next 0x00 ends it; it is answered like a CHUNK.
   std::string_view feed(std::uint8_t byte, std::int64_t now_ns);
 
   // Handles one sentence body (between '$' and '*'), for tests and other transports.
@@ -135,6 +135,7 @@ class MaintenanceServer {
   std::array<std::uint8_t, kMaxChunkBytes> chunk_{};
   // A binary frame being received: COBS bytes between two 0x00, decoded in place.
   bool in_frame_ = false;
+  bool after_delimiter_ = false;  // the last byte was a 0x00 outside a frame
   bool frame_overflow_ = false;
   std::size_t frame_len_ = 0;
   std::int64_t frame_last_ns_ = 0;  // when its last byte came

@@ -89,15 +89,17 @@ TEST(Cobs, RefusesInvalidBlocks) {
 TEST(ChunkFrame, EncodesParsesAndRejectsDamage) {
   Bytes payload(kMaxBinaryChunkBytes);
   for (std::size_t i = 0; i < payload.size(); ++i) payload[i] = static_cast<std::uint8_t>(i * 7);
-  std::array<std::uint8_t, kMaxChunkFrameEncoded + 2> wire{};
+  std::array<std::uint8_t, kMaxChunkFrameEncoded + 3> wire{};
   const auto n = encode_chunk_frame(77, payload, wire);
   ASSERT_TRUE(n);
-  EXPECT_LE(*n, kMaxChunkFrameEncoded + 2);
-  EXPECT_EQ(wire[0], 0);
-  EXPECT_EQ(wire[*n - 1], 0);
-  // The overhead the protocol promises: under 1.6 % for a full chunk.
-  EXPECT_LT(static_cast<double>(*n) / static_cast<double>(payload.size()), 1.016);
-  Bytes block(wire.begin() + 1, wire.begin() + static_cast<long>(*n) - 1);
+  EXPECT_LE(*n, kMaxChunkFrameEncoded + 3);
+  EXPECT_EQ(wire[0], kFrameDelimiter);
+  EXPECT_EQ(wire[1], kFrameMarker);
+  EXPECT_EQ(wire[*n - 1], kFrameDelimiter);
+  // The overhead the protocol promises: under 1.7 % for a full chunk (1041 bytes).
+  EXPECT_EQ(*n, 1041u);
+  EXPECT_LT(static_cast<double>(*n) / static_cast<double>(payload.size()), 1.017);
+  Bytes block(wire.begin() + 2, wire.begin() + static_cast<long>(*n) - 1);
   const auto len = cobs_decode(block, block);  // in place
   ASSERT_TRUE(len);
   ChunkFrame f;
@@ -185,7 +187,7 @@ TEST(ChunkFrame, AFrameCutShortExpiresAfterTheGap) {
     }
     return replies;
   };
-  std::array<std::uint8_t, kMaxChunkFrameEncoded + 2> wire{};
+  std::array<std::uint8_t, kMaxChunkFrameEncoded + 3> wire{};
   const Bytes payload(kMaxBinaryChunkBytes, 0x5A);
   const auto n = encode_chunk_frame(0, payload, wire);
   ASSERT_TRUE(n);
