@@ -8,7 +8,7 @@ device path, a pty, `loop://` or `socket://` all work. The protocol is docs/prot
 The port also carries lpsd's NMEA output: reading skips every line that is not a `$PLPSA` reply
 (NMEA, garbage, cut-off lines), so requests work on a live stream. Each request is retried on
 silence or a damaged frame; a NAK raises `DeviceNak` (an `LpsError` with the code, reason and
-detail) carrying a hint. Uploads send binary chunk frames (COBS, 1024 bytes, ~1.5 % overhead) when
+detail) carrying a hint. Uploads send binary chunk frames (COBS, 1024 bytes, 1.7 % overhead) when
 the device's BEGIN offers them (protocol 2) and base64 CHUNK sentences otherwise; they keep about
 `window_bytes` in flight (replies come in order, one per request), go back to the chunk the device
 expects after a refusal, and resynchronise with a repeated BEGIN (the protocol's resume) after

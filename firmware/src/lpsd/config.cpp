@@ -183,7 +183,7 @@ LpsdConfig parse_config(const std::string& yaml_text, const std::string& source,
   if (!root.IsMap()) throw ConfigError(source + ": expected a mapping (see docs/lpsd.md)");
   r.check_map(root, "",
               {"map", "rig", "source", "detection", "beacons", "resection", "filter", "output",
-               "serial", "maintenance", "drift"});
+               "serial", "maintenance", "drift", "realtime"});
   LpsdConfig c;
   c.source_file = source;
   c.output = nmea::OutputConfig::gpsd_profile();

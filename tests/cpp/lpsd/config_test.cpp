@@ -82,6 +82,19 @@ TEST(LpsdConfig, RefusesUnknownKeysAndBadValuesByName) {
   EXPECT_EQ(error_of(d), "");
 }
 
+// The documented realtime section (docs/lpsd.md) is read, not refused as an unknown key.
+TEST(LpsdConfig, TheRealtimeSectionIsRead) {
+  const std::string d = default_text();
+  const auto c =
+      lps::lpsd::parse_config(d + "realtime:\n  enabled: false\n  priority: 42\n", "lpsd.yaml",
+                              std::string(LPS_SOURCE_DIR) + "/firmware/config");
+  EXPECT_FALSE(c.realtime);
+  EXPECT_EQ(c.rt_priority, 42);
+  EXPECT_NE(error_of(d + "realtime:\n  priority: 100\n").find("realtime.priority"),
+            std::string::npos);
+  EXPECT_NE(error_of(d + "realtime:\n  mlock: true\n").find("realtime.mlock"), std::string::npos);
+}
+
 TEST(LpsdConfig, ARealCameraNeedsItsNoiseModelAndBeaconTiming) {
   std::string d = replace(default_text(), "  kind: synthetic", "  kind: libcamera");
   EXPECT_NE(error_of(d).find("dn_per_e, read_noise_e and black_level_dn are required"),
