@@ -76,7 +76,9 @@ def test_a_half_degree_front_camera_bump_is_flagged_within_30_s(lps_bin, tmp_pat
     cfg = _setup(tmp_path, "{camera: front, rotation_deg: [0, 0, 0.5], start_s: 10}")
     link = tmp_path / "lpsd.pty"
     proc = subprocess.Popen(
-        [str(lps_bin("lpsd")), "--config", str(cfg), "--pty", str(link), "--duration", "45"],
+        # asap runs far ahead of this reader: a long duration keeps lpsd up for the STATUS and
+        # GET below (it is stopped in `finally`), parked with its state held after t = 60 s.
+        [str(lps_bin("lpsd")), "--config", str(cfg), "--pty", str(link), "--duration", "300"],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
         text=True,

@@ -266,8 +266,17 @@ bool Pipeline::process(const source::FrameView& frame, std::size_t source_index)
   }
   if (source_index != 0 || frame.timestamp_ns < epoch_end_ns_) return false;
   close_epoch(frame);
-  // The next grid instant after this frame (a stalled source skips the empty epochs).
-  epoch_end_ns_ = next_boundary(frame.timestamp_ns);
+  // The next grid instant. After a short gap in camera 0's frames (frames dropped while this
+  // loop stalled) the epochs it skipped are closed one per frame from here on, late but on the
+  // grid and from the bearings that follow, so the output keeps its rate (AgIO, gpsd); after a
+  // long gap (a stalled source) the empty epochs are skipped.
+  const std::int64_t next = epoch_end_ns_ + config_.epoch_period_ns;
+  if (frame.timestamp_ns - next < kCatchUpNs) {
+    epoch_end_ns_ = next;
+    epoch_end_utc_ns_ += config_.epoch_period_ns;
+  } else {
+    epoch_end_ns_ = next_boundary(frame.timestamp_ns);
+  }
   return true;
 }
 

@@ -130,6 +130,8 @@ struct PipelineStats {
 class Pipeline {
  public:
   static constexpr std::size_t kMaxRecords = 8192;  // bearings per epoch
+  // A gap in camera 0's frames up to this long is caught up epoch by epoch (process()).
+  static constexpr std::int64_t kCatchUpNs = 1'000'000'000;
 
   // map and rig must outlive the pipeline; sensors[i] is source i's sensor. Throws
   // std::invalid_argument for a bad configuration or a calibration that does not match its

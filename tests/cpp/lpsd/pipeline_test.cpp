@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <string>
+#include <vector>
 
 #include "camera/rig_config.hpp"
 #include "lpsd/config.hpp"
@@ -24,12 +25,15 @@ struct PipelineRun {
   int epochs = 0, validated = 0, degraded = 0, coasting = 0, no_fix = 0;
   double max_validated_h_err_m = 0, sum_h2 = 0, max_heading_err_deg = 0;
   long allocations_in_process = 0;
+  std::vector<std::int64_t> utc_ns;  // of every epoch closed, in order
 };
 
 struct RunOptions {
   bool break_map = false;        // beacon 5 surveyed 1 m off
   bool rolling_shutter = false;  // the sensor read row by row (15 us a row)
   bool compensate = true;        // lpsd's motion compensation
+  double gap_start_s = -1;       // camera frames lost from this time (a stalled loop) ...
+  double gap_s = 0;              // ... for this long
 };
 
 PipelineRun run_default(double seconds, RunOptions opt) {
@@ -64,6 +68,8 @@ PipelineRun run_default(double seconds, RunOptions opt) {
   cam.start();
   source::FrameView v;
   while (cam.next(std::chrono::milliseconds(100), &v) == source::NextStatus::kFrame) {
+    const double t_s = 1e-9 * static_cast<double>(v.timestamp_ns - s.start_time_ns);
+    if (t_s >= opt.gap_start_s && t_s < opt.gap_start_s + opt.gap_s) continue;
     const long a0 = test::allocation_count();
     const bool closed = p.process(v);
     if (v.timestamp_ns - s.start_time_ns > 1'000'000'000)  // after start-up
@@ -71,6 +77,7 @@ PipelineRun run_default(double seconds, RunOptions opt) {
     if (!closed) continue;
     const lpsd::EpochResult& e = p.epoch();
     ++r.epochs;
+    r.utc_ns.push_back(e.utc_ns);
     switch (e.integrity) {
       case nmea::Integrity::kValidated:
         ++r.validated;
@@ -120,6 +127,28 @@ TEST(Pipeline, DefaultScenarioGivesValidatedCentimetreFixes) {
       "validated horizontal RMS %.2f cm, max %.2f cm, heading max %.4f deg\n",
       r.epochs, r.validated, r.degraded, r.coasting, r.no_fix, 100 * rms,
       100 * r.max_validated_h_err_m, r.max_heading_err_deg);
+}
+
+// Frames lost for 0.35 s (the loop stalled, the camera dropped them): the epochs in the gap are
+// closed late from the bearings after it, so the output keeps its grid; fixes stay honest. A gap
+// longer than Pipeline::kCatchUpNs (a stalled source) skips its empty epochs.
+TEST(Pipeline, AShortGapInTheFramesKeepsTheEpochGrid) {
+  const std::int64_t period = 100'000'000;  // firmware/config/default.yaml: 10 Hz
+  const PipelineRun r = run_default(6.0, {.gap_start_s = 3.02, .gap_s = 0.35});
+  ASSERT_GE(r.utc_ns.size(), 50u);
+  for (std::size_t i = 1; i < r.utc_ns.size(); ++i)
+    EXPECT_EQ(r.utc_ns[i] - r.utc_ns[i - 1], period) << "epoch " << i << " of the grid skipped";
+  EXPECT_LT(r.max_validated_h_err_m, 0.15);
+  EXPECT_LT(r.max_heading_err_deg, 0.1);
+  const PipelineRun l = run_default(6.0, {.gap_start_s = 3.02, .gap_s = 1.5});
+  int skipped = 0;
+  for (std::size_t i = 1; i < l.utc_ns.size(); ++i)
+    if (l.utc_ns[i] - l.utc_ns[i - 1] != period) {
+      ++skipped;
+      EXPECT_EQ(l.utc_ns[i] - l.utc_ns[i - 1], 15 * period) << "the 14 empty epochs skipped";
+    }
+  EXPECT_EQ(skipped, 1);
+  EXPECT_LT(l.max_validated_h_err_m, 0.15);
 }
 
 TEST(Pipeline, AMisSurveyedBeaconIsNeverPartOfAValidatedFixThatIsWrong) {
