@@ -76,9 +76,10 @@ def test_a_half_degree_front_camera_bump_is_flagged_within_30_s(lps_bin, tmp_pat
     cfg = _setup(tmp_path, "{camera: front, rotation_deg: [0, 0, 0.5], start_s: 10}")
     link = tmp_path / "lpsd.pty"
     proc = subprocess.Popen(
-        # asap runs far ahead of this reader: a long duration keeps lpsd up for the STATUS and
-        # GET below (it is stopped in `finally`), parked with its state held after t = 60 s.
-        [str(lps_bin("lpsd")), "--config", str(cfg), "--pty", str(link), "--duration", "300"],
+        # asap runs ahead of this reader (by what the pty buffers, several seconds of sensor
+        # time): run to just before the pass ends at 60 s, so lpsd is still up and driving for
+        # the STATUS and GET below (it is stopped in `finally`).
+        [str(lps_bin("lpsd")), "--config", str(cfg), "--pty", str(link), "--duration", "58"],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.PIPE,
         text=True,

@@ -645,10 +645,19 @@ void Daemon::committed(protocol::FileKind kind) {
 
 void Daemon::emit_epoch(const EpochResult& e, std::int64_t now_ns) {
   (void)now_ns;
+  const std::int64_t utc_ns = e.utc_ns != 0 ? e.utc_ns : e.t_ref_ns + utc_offset_ns_;
+  if (have_emitted_ && utc_ns <= last_emitted_utc_ns_) {
+    // Older than what the line already carried (a no-fix epoch written during a stall, then
+    // the pipeline catching up on the gap): consumers need time to go forward; not written.
+    ++summary_.dropped_epochs;
+    return;
+  }
+  have_emitted_ = true;
+  last_emitted_utc_ns_ = utc_ns;
   last_epoch_ = e;
   ++summary_.epochs;
   nmea::EpochInput in;
-  in.utc_ns = e.utc_ns != 0 ? e.utc_ns : e.t_ref_ns + utc_offset_ns_;
+  in.utc_ns = utc_ns;
   in.integrity = e.integrity;
   if (e.state && e.integrity != nmea::Integrity::kNoFix) {
     const filter::FilterState& s = *e.state;
@@ -694,9 +703,19 @@ void Daemon::emit_epoch(const EpochResult& e, std::int64_t now_ns) {
 }
 
 void Daemon::emit_no_fix(std::int64_t now_ns) {
-  EpochResult e;
+  // On the epoch grid, one epoch per grid instant that has passed since the last one written
+  // (at start-up, the instant just passed): consumers see the rate go on, never an instant
+  // off the grid (AgIO drops fixes closer than 50 ms apart) nor one twice.
   if (!offset_known_) utc_offset_ns_ = source_offset_ns_ + realtime_offset_ns();
-  e.t_ref_ns = now_ns - source_offset_ns_;
+  const std::int64_t p = pipeline_->config().epoch_period_ns;
+  const std::int64_t now_utc = now_ns - source_offset_ns_ + utc_offset_ns_;
+  const std::int64_t due_utc = have_emitted_
+                                   ? last_emitted_utc_ns_ + p
+                                   : (now_utc >= 0 ? now_utc / p : (now_utc - p + 1) / p) * p;
+  if (due_utc > now_utc) return;
+  EpochResult e;
+  e.utc_ns = due_utc;
+  e.t_ref_ns = due_utc - utc_offset_ns_;
   e.frame_timestamp_ns = 0;
   e.integrity = nmea::Integrity::kNoFix;
   emit_epoch(e, now_ns);
@@ -776,6 +795,7 @@ RunSummary Daemon::run(const std::atomic<bool>& stop) {
                  config_.source.window->height);
   start_ns_ = mono_ns();
   last_write_ns_ = start_ns_;
+  last_frame_rx_ns_ = start_ns_;
   const std::int64_t end_ns = options_.duration_s >= 0
                                   ? start_ns_ + static_cast<std::int64_t>(options_.duration_s * 1e9)
                                   : INT64_MAX;
@@ -796,9 +816,13 @@ RunSummary Daemon::run(const std::atomic<bool>& stop) {
                      static_cast<int>(source0->last_error().size()), source0->last_error().data());
     }
     if (st != source::NextStatus::kFrame) {
-      if (now - last_write_ns_ > 2 * pipeline_->config().epoch_period_ns) emit_no_fix(now);
+      // A stalled source: no frame for two periods; no-fix epochs at the rate from then on.
+      // Frames that come late (a simulator slower than real time) are not a stall: their
+      // epochs are still to come.
+      if (now - last_frame_rx_ns_ > 2 * pipeline_->config().epoch_period_ns) emit_no_fix(now);
       continue;
     }
+    last_frame_rx_ns_ = now;
     if (!offset_known_) {
       // A replay's recorded times start "now"; live and synthetic frames are on this clock.
       if (config_.source.kind == SourceKind::kReplay)

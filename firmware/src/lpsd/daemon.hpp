@@ -127,6 +127,9 @@ class Daemon : private protocol::MaintenanceBackend {
   double readout_line_ns_ = 0;  // simulated sources: the release time's row term
   std::int64_t start_ns_ = 0;
   std::int64_t last_write_ns_ = 0;
+  std::int64_t last_frame_rx_ns_ = 0;     // when source 0's last frame came
+  std::int64_t last_emitted_utc_ns_ = 0;  // the newest epoch on the line: time only goes on
+  bool have_emitted_ = false;
   static constexpr std::size_t kLatencies = 4096;
   std::array<std::int64_t, kLatencies> latency_ns_{};     // write() - sensor timestamp
   std::array<std::int64_t, kLatencies> processing_ns_{};  // write() - frame available
