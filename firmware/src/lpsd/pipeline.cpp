@@ -265,6 +265,7 @@ bool Pipeline::process(const source::FrameView& frame, std::size_t source_index)
     r.camera = fe.camera;
   }
   if (source_index != 0 || frame.timestamp_ns < epoch_end_ns_) return false;
+  late_close_ = frame.timestamp_ns - epoch_end_ns_ > config_.epoch_period_ns;
   close_epoch(frame);
   // The next grid instant. After a short gap in camera 0's frames (frames dropped while this
   // loop stalled) the epochs it skipped are closed one per frame from here on, late but on the
@@ -427,7 +428,10 @@ void Pipeline::close_epoch(const source::FrameView& frame) noexcept {
 
   bool validated_fix = false, degraded_fix = false;
   std::optional<resect::Pose> drift_pose;  // the validated fix's pose
-  if (fused_.size() >= 3) {
+  // An epoch closed late after a gap in the frames (process()) has bearings from after its
+  // instant only, or from before the gap: moved over that long they are no fix. The filter's
+  // prediction carries the epoch (coasting, within max_coast_s), and the filter is not updated.
+  if (fused_.size() >= 3 && !late_close_) {
     resect::EstimatorOptions opts = config_.estimator;
     if (predicted) opts.prior_position_m = predicted->pose.position_m;
     const resect::Estimate est = resect::estimate_pose(fused_, opts);

@@ -216,6 +216,7 @@ class Pipeline {
   std::int64_t next_boundary(std::int64_t sensor_ns) noexcept;
   std::int64_t epoch_end_ns_ = -1;
   std::int64_t epoch_end_utc_ns_ = 0;
+  bool late_close_ = false;  // the epoch being closed is closed a period or more late
   std::int64_t utc_offset_ns_ = 0;
   EpochResult epoch_;
   PipelineStats stats_;

@@ -138,6 +138,7 @@ TEST(Pipeline, AShortGapInTheFramesKeepsTheEpochGrid) {
   ASSERT_GE(r.utc_ns.size(), 50u);
   for (std::size_t i = 1; i < r.utc_ns.size(); ++i)
     EXPECT_EQ(r.utc_ns[i] - r.utc_ns[i - 1], period) << "epoch " << i << " of the grid skipped";
+  EXPECT_GE(r.coasting, 3) << "the epochs closed late coast on the filter, they are no fix";
   EXPECT_LT(r.max_validated_h_err_m, 0.15);
   EXPECT_LT(r.max_heading_err_deg, 0.1);
   const PipelineRun l = run_default(6.0, {.gap_start_s = 3.02, .gap_s = 1.5});
