@@ -31,11 +31,14 @@ source:
 resection:
   half_space: none
   false_alarm_probability: 1.0e-3
-  # 0.0011 under-estimated the fused bearings' error (mean chi2/dof 1.15-1.5, heavy tail);
-  # 0.003 leaves 4 inconsistent epochs in the 600 of the pass (0.002: 7).
-  min_bearing_sigma_deg: 0.003
+  # The floor covers what the bearing model leaves out (centroid bias near saturation, the
+  # tracker's smoothing). 0.003 was needed while the motion that carries bearings to the fix's
+  # time was not in their covariance (mean chi2/dof 1.15-1.5 at 0.0011); with it, 0.0015 gives
+  # the same validated epochs and a horizontal sigma closer to the error (docs/lpsd.md).
+  min_bearing_sigma_deg: 0.0015
   # A beacon missing from an epoch (blink, SBR < 1 at 200-270 m) contributes its bearings of the
-  # last 0.2 s, motion-compensated: 3-beacon epochs 19 % -> 7 %.
+  # last 0.2 s, motion-compensated, while the filter knows the motion that carries them
+  # (carry_over_max_motion_ratio); with this filter's rate sigma they are left out (docs/lpsd.md).
   carry_over_s: 0.2
 filter:
   # A tractor on a pass: velocity wanders by ~0.2 m/s in a second, attitude rates by a few deg/s.

@@ -102,6 +102,8 @@ class PoseFilter {
   bool initialized() const { return initialized_; }
   void reset();
   int consecutive_rejections() const { return consecutive_rejections_; }
+  // The time of the last valid fix, accepted or gated (the next must not be before it).
+  std::int64_t last_fix_t_ns() const { return last_fix_t_ns_; }
   // The last innovation's normalised squared Mahalanobis distance (0 after an initialisation),
   // and the gate threshold it is compared with.
   double last_nis() const { return last_nis_; }

@@ -244,7 +244,8 @@ LpsdConfig parse_config(const std::string& yaml_text, const std::string& source,
   if (const YAML::Node s = root["resection"]) {
     r.check_map(s, "resection",
                 {"false_alarm_probability", "missed_detection_probability", "half_space",
-                 "exclusion", "min_bearing_sigma_deg", "motion_compensation", "carry_over_s"});
+                 "exclusion", "min_bearing_sigma_deg", "motion_compensation", "carry_over_s",
+                 "carry_over_max_motion_ratio"});
     if (s["false_alarm_probability"])
       c.estimator.false_alarm_probability =
           r.number(s["false_alarm_probability"], "resection.false_alarm_probability", 1e-9, 0.5);
@@ -267,6 +268,9 @@ LpsdConfig parse_config(const std::string& yaml_text, const std::string& source,
       c.motion_compensation = r.boolean(s["motion_compensation"], "resection.motion_compensation");
     if (s["carry_over_s"])
       c.carry_over_s = r.number(s["carry_over_s"], "resection.carry_over_s", 0, 1);
+    if (s["carry_over_max_motion_ratio"])
+      c.carry_over_max_motion_ratio = r.number(s["carry_over_max_motion_ratio"],
+                                               "resection.carry_over_max_motion_ratio", 0, 1e6);
   } else {
     c.estimator.half_space = resect::HalfSpace::kNone;
   }

@@ -79,6 +79,8 @@ struct LpsdConfig {
   double min_bearing_sigma_deg = 0.0011;
   bool motion_compensation = true;
   double carry_over_s = 0;  // a beacon missing from an epoch: its bearings this recent are reused
+  // ... while the motion that carries them adds at most this many times their own sigma
+  double carry_over_max_motion_ratio = 3.0;
   filter::FilterConfig filter;
   nmea::OutputConfig output;
   std::string output_profile = "gpsd";  // gpsd | agopengps | custom

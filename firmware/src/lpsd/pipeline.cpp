@@ -38,6 +38,12 @@ resect::Mat3 exp_so3(const resect::Vec3& w) {
   return Eigen::AngleAxisd(a, w / a).toRotationMatrix();
 }
 
+resect::Mat3 skew(const resect::Vec3& v) {
+  resect::Mat3 m;
+  m << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
+  return m;
+}
+
 }  // namespace
 
 DetectionParams detection_params(const sim::Scenario& s) {
@@ -311,15 +317,43 @@ void Pipeline::close_epoch(const source::FrameView& frame) noexcept {
   const bool motion_known = motion && motion->covariance.block<3, 3>(3, 3).diagonal().maxCoeff() <
                                           config_.max_velocity_sigma_for_compensation_mps *
                                               config_.max_velocity_sigma_for_compensation_mps;
+  // Pass 0: which records this epoch uses (a carried bearing only stands in for a beacon this
+  // epoch did not see) and their mean time t_fix. Bearings are moved to t_fix, not t_ref, and the
+  // fix is stamped there: a velocity error dv then moves the bearings around t_fix both ways and
+  // cancels in the fix, instead of shifting every one by dv (t_ref - t); the filter carries the
+  // fix to t_ref with its own (honest) covariance.
+  const std::uint64_t this_epoch = stats_.epochs - 1;
+  std::fill(has_new_.begin(), has_new_.end(), 0);
+  for (std::size_t i = 0; i < record_count_; ++i)
+    if (records_[i].epoch == this_epoch) has_new_[static_cast<std::size_t>(records_[i].beacon)] = 1;
+  // t_fix is the mean of this epoch's own bearings (carried ones are few, down-weighted by their
+  // motion error below, and would pull t_fix back towards the previous fix).
   double sum_t_s = 0;
   int n_t = 0;
+  for (int pass = 0; pass < 2 && n_t == 0; ++pass)
+    for (std::size_t i = 0; i < record_count_; ++i) {
+      const Record& raw = records_[i];
+      if (raw.epoch != this_epoch && (pass == 0 || has_new_[static_cast<std::size_t>(raw.beacon)]))
+        continue;
+      sum_t_s += 1e-9 * static_cast<double>(raw.t_ns - e.t_ref_ns);
+      ++n_t;
+    }
+  std::int64_t t_fix_ns = n_t > 0 ? e.t_ref_ns + std::llround(1e9 * sum_t_s / n_t) : e.t_ref_ns;
+  // The filter takes fixes in time order: never before the last one.
+  if (filter_.initialized())
+    t_fix_ns = std::min(e.t_ref_ns, std::max(t_fix_ns, filter_.last_fix_t_ns() + 1'000'000));
+  const resect::Mat3 Pvv =
+      motion ? resect::Mat3(motion->covariance.block<3, 3>(3, 3)) : resect::Mat3::Zero();
+  const resect::Mat3 Pww =
+      motion ? resect::Mat3(motion->covariance.block<3, 3>(9, 9)) : resect::Mat3::Zero();
 
-  // Fuse each beacon's bearings at t_ref.
+  // Fuse each beacon's bearings at t_fix.
   fused_.clear();
   std::fill(per_beacon_first_.begin(), per_beacon_first_.end(), -1);
   struct Acc {
     resect::Vec3 sum_u = resect::Vec3::Zero();
     resect::Vec3 origin = resect::Vec3::Zero();
+    double sum_dt = 0;  // of the bearings' times about t_fix, s
     resect::Mat2 info = resect::Mat2::Zero();
     resect::Vec2 info_delta = resect::Vec2::Zero();
     int n = 0;
@@ -328,25 +362,20 @@ void Pipeline::close_epoch(const source::FrameView& frame) noexcept {
   std::array<int, resect::kMaxBeacons> acc_beacon{};
   int n_acc = 0;
   // Pass 1: compensate each record (in place) and find its accumulator.
-  const std::uint64_t this_epoch = stats_.epochs - 1;
-  std::fill(has_new_.begin(), has_new_.end(), 0);
-  for (std::size_t i = 0; i < record_count_; ++i)
-    if (records_[i].epoch == this_epoch) has_new_[static_cast<std::size_t>(records_[i].beacon)] = 1;
   std::size_t comp_count = 0;
   for (std::size_t i = 0; i < record_count_; ++i) {
     const Record& raw = records_[i];
-    // A carried bearing only stands in for a beacon this epoch did not see.
     if (raw.epoch != this_epoch && has_new_[static_cast<std::size_t>(raw.beacon)]) continue;
     Record& r = comp_[comp_count++];
     r = raw;
-    sum_t_s += 1e-9 * static_cast<double>(r.t_ns - e.t_ref_ns);
-    ++n_t;
+    const double dt = 1e-9 * static_cast<double>(r.t_ns - t_fix_ns);
     if (config_.motion_compensation && motion_known) {
-      const double dt = 1e-9 * static_cast<double>(r.t_ns - e.t_ref_ns);
       const resect::Mat3 E = exp_so3(motion->angular_rate_body_rps * dt);
       const resect::Vec3& b = map_->beacons()[static_cast<std::size_t>(r.beacon)].position_m;
-      // The camera where the bearing was taken (the range at t, not at t_ref).
-      const resect::Vec3 cam_world = motion->pose.position_m + motion->velocity_world_mps * dt +
+      // The camera where the bearing was taken (the range at t, not at t_fix; `motion` is the
+      // state at t_ref, whose attitude and velocity differ from t_fix's by second-order terms).
+      const double dt_ref = 1e-9 * static_cast<double>(r.t_ns - e.t_ref_ns);
+      const resect::Vec3 cam_world = motion->pose.position_m + motion->velocity_world_mps * dt_ref +
                                      motion->pose.R_world_body * r.origin;
       const double range = (b - cam_world).norm();
       const resect::Vec3 q =
@@ -369,6 +398,7 @@ void Pipeline::close_epoch(const source::FrameView& frame) noexcept {
     Acc& a = acc[static_cast<std::size_t>(slot)];
     a.sum_u += r.bearing;
     a.origin += r.origin;
+    a.sum_dt += dt;
     ++a.n;
   }
   // Pass 2: information-weighted mean in the tangent plane of each beacon's plain mean.
@@ -410,7 +440,42 @@ void Pipeline::close_epoch(const source::FrameView& frame) noexcept {
     const double cap = 1.0 / (floor_rad * floor_rad);
     Eigen::SelfAdjointEigenSolver<resect::Mat2> es(info);
     resect::Vec2 ev = es.eigenvalues().cwiseMin(cap).cwiseMax(1e-6);
-    const resect::Mat2 info_c = es.eigenvectors() * ev.asDiagonal() * es.eigenvectors().transpose();
+    resect::Mat2 info_c = es.eigenvectors() * ev.asDiagonal() * es.eigenvectors().transpose();
+    // The motion that moved the bearings is itself uncertain: a velocity error dv moves a bearing
+    // taken dt from t_fix by B R^T dv dt / range, a rate error dw turns it by B [u]x dw dt. In the
+    // fused bearing that is the same error at the bearings' mean time about t_fix (the spread
+    // about that mean averages out), and it is added to the fused covariance: about nothing for a
+    // beacon seen through the epoch, most for a carried one (0.1-0.3 s old), which is then weighted
+    // by how well the filter knows the motion that carried it. The rate's part is left out for a
+    // beacon seen this epoch: its bearings straddle t_fix as every other beacon's do, so a rate
+    // error turns them all nearly alike, which the fix's attitude absorbs; counting it as
+    // independent per beacon would swell the fix's attitude covariance, then the filter's rate
+    // covariance, then this term again (on the default pass: sigma_h 2-5 cm for 0.2 cm errors).
+    if (config_.motion_compensation && motion_known && a.n > 0) {
+      const double dt_mean = a.sum_dt / a.n;
+      const double dt2 = dt_mean * dt_mean;
+      const bool carried =
+          !has_new_[static_cast<std::size_t>(acc_beacon[static_cast<std::size_t>(k)])];
+      const resect::Vec3 cam_world =
+          motion->pose.position_m + motion->pose.R_world_body * o.origin_body_m;
+      const double range = std::max(1.0, (mb.position_m - cam_world).norm());
+      const resect::Mat3 Rt = motion->pose.R_world_body.transpose();
+      const resect::Mat23 Jv = B * Rt / range;
+      resect::Mat2 C_motion = dt2 * (Jv * Pvv * Jv.transpose());
+      if (carried) {
+        const resect::Mat23 Jw = B * skew(mean);
+        C_motion += dt2 * (Jw * Pww * Jw.transpose());
+      }
+      const resect::Mat2 C_meas = info_c.inverse();
+      // A carried bearing whose motion error swamps its noise tells the fix next to nothing, and
+      // counted as a beacon it would make a redundancy the fix does not have (a fault on another
+      // beacon then passes the chi-square test unseen): it is left out.
+      if (carried && C_motion.trace() > config_.max_carried_motion_ratio *
+                                            config_.max_carried_motion_ratio * C_meas.trace())
+        continue;
+      const resect::Mat2 C = C_meas + C_motion;
+      info_c = C.inverse();
+    }
     // Re-express in the fused bearing's own basis (nearly the mean's).
     const resect::Mat2 Mf = resect::tangent_basis(o.bearing_body) * B.transpose();
     const resect::Mat2 info_f = Mf * info_c * Mf.transpose();
@@ -433,7 +498,7 @@ void Pipeline::close_epoch(const source::FrameView& frame) noexcept {
   // prediction carries the epoch (coasting, within max_coast_s), and the filter is not updated.
   if (fused_.size() >= 3 && !late_close_) {
     resect::EstimatorOptions opts = config_.estimator;
-    if (predicted) opts.prior_position_m = predicted->pose.position_m;
+    if (predicted) opts.prior_position_m = predicted->pose.position_m;  // t_ref's: a hint only
     const resect::Estimate est = resect::estimate_pose(fused_, opts);
     e.resection = est.status;
     ++stats_.resection_status[static_cast<std::size_t>(est.status) & 15u];
@@ -446,9 +511,7 @@ void Pipeline::close_epoch(const source::FrameView& frame) noexcept {
       e.dof = est.dof;
       e.rpy_sigma_rad = est.rpy_sigma_rad;
       filter::PoseMeasurement m;
-      m.t_ns = e.t_ref_ns;
-      if (config_.motion_compensation && !motion_known && n_t > 0)
-        m.t_ns = e.t_ref_ns + std::llround(1e9 * sum_t_s / n_t);
+      m.t_ns = t_fix_ns;
       m.pose = est.pose;
       m.covariance = est.covariance;
       e.updated = true;

@@ -7,15 +7,18 @@
 // Beacons blink, so one frame rarely shows enough of them: an epoch (1 / output rate of sensor
 // time, closed by the first frame at or past its end) collects every frame's bearings. At the
 // close, each bearing is moved to the epoch's reference time t_ref (the epoch's end: a whole
-// UTC multiple of the period, which the closing frame's exposure has just passed) with the filter's
-// predicted velocity and body rate — the rolling-shutter and motion compensation: the beacon's
-// point in the body frame at t_ref is E (o + r u) + R^T v dt, E = exp([omega] dt), r the predicted
-// range — then the bearings of one beacon are fused in its tangent plane (information-weighted;
-// information adds) into one observation, floored at min_bearing_sigma_rad so that compensation
-// errors never make a fix look better than it is. A beacon with no bearing in an epoch is
-// represented by its bearings of the last carry_over_ns (compensated the same way). Until the
-// filter knows the velocity (sigma < 1 m/s) bearings are not compensated: the fix is stamped at
-// their mean time, floored at cold_start_sigma_rad and never validated. resect::estimate_pose
+// UTC multiple of the period, which the closing frame's exposure has just passed) the epoch's
+// bearings are moved to t_fix, the mean time of its own bearings, with the filter's predicted
+// velocity and body rate — the rolling-shutter and motion compensation: the beacon's point in the
+// body frame at t_fix is E (o + r u) + R^T v dt, E = exp([omega] dt), r the predicted range — then
+// the bearings of one beacon are fused in its tangent plane (information-weighted; information
+// adds) into one observation, floored at min_bearing_sigma_rad, plus the error the uncertain
+// motion adds at the beacon's mean time about t_fix (velocity always, rate for a carried beacon).
+// The fix is stamped at t_fix; the filter carries it to t_ref. A beacon with no bearing in an
+// epoch is represented by its bearings of the last carry_over_ns (compensated the same way) while
+// that motion error stays within max_carried_motion_ratio of their noise. Until the filter knows
+// the velocity (sigma < 1 m/s) bearings are not compensated: floored at cold_start_sigma_rad, the
+// fix is never validated. resect::estimate_pose
 // solves the epoch (chi-square detection, exclusion with >= 5 beacons, the filter's prediction as
 // the prior that decides a 3-beacon ambiguity); a solved fix updates filter::PoseFilter, whose
 // state at t_ref is the epoch's output. Integrity of the output: validated (a fix with redundancy
@@ -79,11 +82,16 @@ struct PipelineConfig {
   // A beacon with no bearing in an epoch: its bearings of the previous epochs not older than
   // this (before t_ref) are compensated to t_ref and used instead (0: off).
   std::int64_t carry_over_ns = 0;
+  // A carried bearing is used only while the motion that carried it adds at most this many times
+  // its own sigma (the filter's velocity and rate uncertainty over its age): beyond, it would
+  // count as redundancy it does not give.
+  double max_carried_motion_ratio = 3.0;
   bool stale_motion_compensation = true;  // past max_coast_s: compensate with the last motion
   double max_velocity_sigma_for_compensation_mps = 1.0;
-  // A fix is validated only when the motion that moved its bearings is known this well: a
-  // velocity error dv shifts a bearing carried dt by dv dt (0.15 m/s x 0.2 s = 3 cm); the
-  // filter settles near 0.1-0.15 m/s on the default pass.
+  // A fix is validated only when the motion that moved its bearings is known this well. The
+  // motion's error is in the bearings' covariance (close_epoch()); this guards the start-up, when
+  // the filter's velocity comes from a few fixes that may share a fault (a mis-surveyed beacon
+  // the first fixes could not test); the filter settles near 0.1-0.15 m/s on the default pass.
   double max_velocity_sigma_for_validation_mps = 0.15;
   double cold_start_sigma_rad = 3.5e-4;  // fused-bearing floor while motion is unknown (0.02 deg)
   // The rig camera each source (frame stream) is, in source order: one front end (detector,

@@ -24,6 +24,7 @@ using namespace lps;
 struct PipelineRun {
   int epochs = 0, validated = 0, degraded = 0, coasting = 0, no_fix = 0;
   double max_validated_h_err_m = 0, sum_h2 = 0, max_heading_err_deg = 0;
+  double max_validated_h_err_over_sigma = 0;  // the error against the sigma the epoch reports
   long allocations_in_process = 0;
   std::vector<std::int64_t> utc_ns;  // of every epoch closed, in order
 };
@@ -61,6 +62,7 @@ PipelineRun run_default(double seconds, RunOptions opt) {
   pc.min_bearing_sigma_rad = cfg.min_bearing_sigma_deg * M_PI / 180;
   pc.motion_compensation = opt.compensate;
   pc.carry_over_ns = static_cast<std::int64_t>(cfg.carry_over_s * 1e9);
+  pc.max_carried_motion_ratio = cfg.carry_over_max_motion_ratio;
   pc.filter.keep_motion_on_reinit = true;
   lpsd::Pipeline p(beacons, rig, cam.sensor(), det, pc);
 
@@ -103,6 +105,8 @@ PipelineRun run_default(double seconds, RunOptions opt) {
         truth.body_pose(1e-9 * static_cast<double>(e.t_ref_ns - s.start_time_ns));
     const double dh = (e.state->pose.position_m - t.position_m).head<2>().norm();
     r.max_validated_h_err_m = std::max(r.max_validated_h_err_m, dh);
+    r.max_validated_h_err_over_sigma = std::max(r.max_validated_h_err_over_sigma,
+                                                dh / e.state->position_sigma_m().head<2>().norm());
     r.sum_h2 += dh * dh;
     const double dyaw = resect::true_heading_deg(e.state->pose.R_world_body) -
                         resect::true_heading_deg(t.R_world_body);
@@ -121,12 +125,15 @@ TEST(Pipeline, DefaultScenarioGivesValidatedCentimetreFixes) {
   EXPECT_LT(rms, 0.04) << "horizontal RMS of validated fixes";
   EXPECT_LT(r.max_validated_h_err_m, 0.15);
   EXPECT_LT(r.max_heading_err_deg, 0.1);
+  // The sigma is honest: before the uncertain motion that carries bearings to the fix's time was
+  // in their covariance, the first validated fixes were 3-5 cm off with a sigma of 1.1-1.6 cm.
+  EXPECT_LT(r.max_validated_h_err_over_sigma, 3.0) << "a validated fix far outside its sigma";
   EXPECT_EQ(r.allocations_in_process, 0) << "process() allocated";
   std::printf(
       "[ measured ] %d epochs: %d validated, %d degraded, %d coasting, %d no fix; "
-      "validated horizontal RMS %.2f cm, max %.2f cm, heading max %.4f deg\n",
+      "validated horizontal RMS %.2f cm, max %.2f cm (%.2f sigma), heading max %.4f deg\n",
       r.epochs, r.validated, r.degraded, r.coasting, r.no_fix, 100 * rms,
-      100 * r.max_validated_h_err_m, r.max_heading_err_deg);
+      100 * r.max_validated_h_err_m, r.max_validated_h_err_over_sigma, r.max_heading_err_deg);
 }
 
 // Frames lost for 0.35 s (the loop stalled, the camera dropped them): the epochs in the gap are
