@@ -4,8 +4,10 @@ garbage written into the port while it streams, and configurations it must refus
 Needs the built lpsd (the lps_bin fixture) and gpsd (`make deps`).
 
 The issue asks for gpsd's TPV within 1 cm of the truth; lpsd's validated fixes are not there
-yet (RMS 0.6-0.8 cm, the largest 2-4 cm in a run: docs/lpsd.md), so the gpsd test asserts the
-benchmark target (RMS <= 2 cm) and a 5 cm bound on every RTK-fixed TPV, and prints the maximum.
+yet (RMS 0.5 cm, the largest 1.2-1.7 cm in a run of the first 10 s; 5.5 cm once in CI before the
+motion's error went into the bearings' covariance: docs/lpsd.md "Pipeline"), so the gpsd test
+asserts the benchmark target (RMS <= 2 cm) and a 5 cm bound on every RTK-fixed TPV, and prints
+the maximum.
 (The start-up epochs once reported quality 4 while 13-19 cm behind the truth; since 91183d9 a fix
 is validated only after the filter knows its velocity, and test_a_validated_epoch_is_within_5_cm
 guards that.)
@@ -352,6 +354,7 @@ class Stream:
     replies: list[str]
     truth: dict[int, dict[str, float]]
     raw: bytes
+    summary: str = ""  # lpsd's run summary (stderr)
 
 
 def run_stream(binary: Path, tmp: Path, output: dict | None, first: str, duration_s: float):
@@ -363,7 +366,8 @@ def run_stream(binary: Path, tmp: Path, output: dict | None, first: str, duratio
         stderr = lpsd.stop()
     assert lpsd.proc.returncode == 0, stderr
     found, replies = epochs(data, first)
-    return Stream(found, replies, read_truth(lpsd.truth), data)
+    summary = next((ln for ln in stderr.splitlines() if "summary " in ln), "")
+    return Stream(found, replies, read_truth(lpsd.truth), data, summary)
 
 
 @pytest.fixture(scope="module")
@@ -454,7 +458,10 @@ def test_agopengps_profile_obeys_agio(agopengps_stream):
         times.append(nmea_time_cs(gga[1]))
     gaps = np.diff(times)
     assert min(gaps) >= 5, "AgIO drops fixes closer than 50 ms apart"
-    assert all(g == 5 for g in gaps), "20 Hz, no epoch lost"
+    assert all(g == 5 for g in gaps), (
+        f"20 Hz, no epoch lost: gaps (cs) {[(i, int(g)) for i, g in enumerate(gaps) if g != 5]}"
+        f" of {len(gaps)}; lpsd: {stream.summary}"
+    )
     for e in stream.epochs:  # no PLPS here: quality 4 needs 4 beacons (3 is degraded: 5)
         gga = e.words("GGA")
         assert gga[6] in ("0", "4", "5", "6"), e.text

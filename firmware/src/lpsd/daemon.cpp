@@ -267,6 +267,7 @@ Daemon::Daemon(const DaemonOptions& options) : options_(options) {
   pc.motion_compensation = config_.motion_compensation;
   pc.camera_indices = camera_indices_;
   pc.carry_over_ns = static_cast<std::int64_t>(std::llround(config_.carry_over_s * 1e9));
+  pc.max_carried_motion_ratio = config_.carry_over_max_motion_ratio;
   pc.drift = config_.drift;
   try {
     pipeline_ = std::make_unique<Pipeline>(*map_, *rig_, sensors, det, pc);
@@ -652,6 +653,19 @@ void Daemon::emit_epoch(const EpochResult& e, std::int64_t now_ns) {
     ++summary_.dropped_epochs;
     return;
   }
+  // Instants of the grid between the last epoch written and this one (the first frame came a
+  // period after the start-up's no-fix epoch, so the pipeline's first epoch is one instant on)
+  // get no-fix epochs first: the rate goes on (AgIO, gpsd), never a position not computed.
+  const std::int64_t period = pipeline_->config().epoch_period_ns;
+  if (have_emitted_ && utc_ns - last_emitted_utc_ns_ > period &&
+      utc_ns - last_emitted_utc_ns_ <= Pipeline::kCatchUpNs)
+    for (std::int64_t u = last_emitted_utc_ns_ + period; u < utc_ns; u += period) {
+      EpochResult gap;
+      gap.utc_ns = u;
+      gap.t_ref_ns = u - utc_offset_ns_;
+      gap.integrity = nmea::Integrity::kNoFix;
+      emit_epoch(gap, now_ns);
+    }
   have_emitted_ = true;
   last_emitted_utc_ns_ = utc_ns;
   last_epoch_ = e;
