@@ -95,7 +95,12 @@ def test_a_half_degree_front_camera_bump_is_flagged_within_30_s(lps_bin, tmp_pat
         early = []
         buf = b""
         deadline = time.monotonic() + 300
-        while flagged_at is None and time.monotonic() < deadline and proc.poll() is None:
+        # Read on past the flag to t = 45 s: the estimate forgets the 10 s before the bump with
+        # drift.time_constant_s (15 s), so just after the flag it is still pulled towards 0.
+        t = 0.0
+        while (
+            (flagged_at is None or t < 45) and time.monotonic() < deadline and proc.poll() is None
+        ):
             buf += dev.read(4096)
             *lines, buf = buf.split(b"\n")
             for raw in lines:
@@ -128,7 +133,7 @@ def test_a_half_degree_front_camera_bump_is_flagged_within_30_s(lps_bin, tmp_pat
             mag, sigma = (float(x) for x in cam[len(name) + 1 :].split("/"))
             assert 0.15 < mag < 0.4, value
             sigmas.append(sigma)
-        # Just flagged, the estimate is young: within 3 sigma of the bump (or 0.05 deg).
+        # 35 s after the bump: within 3 sigma of it (or 0.05 deg).
         tol = max(0.05, 3 * (sigmas[0] ** 2 + sigmas[1] ** 2) ** 0.5)
         assert abs(float(rel.split(":")[1]) - 0.5) < tol, (value, tol)
         dev.close()
