@@ -257,28 +257,42 @@ def list_images(images_dir: Path) -> list[Path]:
     return paths
 
 
+def read_gray_images(paths: list[Path]):
+    """Yields (index, path, 8-bit gray image, reason) for each path: the image is None, with the
+    reason, when the file does not read as an image or is not the size of the first one that did
+    (every view of one calibration comes from one sensor mode)."""
+    cv2 = _cv2()
+    size = None
+    for k, path in enumerate(paths):
+        gray = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
+        if gray is None:
+            yield k, path, None, "not a readable image"
+        elif size is not None and (gray.shape[1], gray.shape[0]) != size:
+            yield (
+                k,
+                path,
+                None,
+                f"{gray.shape[1]}x{gray.shape[0]} px, not {size[0]}x{size[1]} like the first image",
+            )
+        else:
+            size = (gray.shape[1], gray.shape[0])
+            yield k, path, gray, ""
+
+
 def calibrate(
     paths: list[Path], board: Board, model: str, progress=None, ocam_degree: int = 4
 ) -> Calibration:
     """Detects, rejects and calibrates; raises LpsError when too few views remain.
     For model "ocam" the result is an lps.ocam_fit.OcamCalibration (same fields)."""
-    cv2 = _cv2()
     if model not in MIN_VIEWS:
         raise LpsError(
             f"model {model!r} is not calibrated here", "use --model pinhole, fisheye or ocam"
         )
     detections: list[Detection] = []
     size = None
-    for k, path in enumerate(paths):
-        gray = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
-        d = Detection(path)
-        if gray is None:
-            d.reason = "not a readable image"
-        elif size is not None and (gray.shape[1], gray.shape[0]) != size:
-            d.reason = (
-                f"{gray.shape[1]}x{gray.shape[0]} px, not {size[0]}x{size[1]} like the first image"
-            )
-        else:
+    for k, path, gray, reason in read_gray_images(paths):
+        d = Detection(path, reason=reason)
+        if gray is not None:
             size = size or (gray.shape[1], gray.shape[0])
             d.corners, d.reason = detect_corners(gray, board)
         detections.append(d)

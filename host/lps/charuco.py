@@ -263,20 +263,12 @@ class ViewDetection:
 
 def detect_all(paths: list[Path], board: CharucoBoard, progress=None):
     """Detections of every image (same size as the first) and the image size."""
-    cv2 = cal_mod._cv2()
     detector = Detector(board)
     out: list[ViewDetection] = []
     size = None
-    for k, path in enumerate(paths):
-        gray = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
-        d = ViewDetection(path)
-        if gray is None:
-            d.reason = "not a readable image"
-        elif size is not None and (gray.shape[1], gray.shape[0]) != size:
-            d.reason = (
-                f"{gray.shape[1]}x{gray.shape[0]} px, not {size[0]}x{size[1]} like the first image"
-            )
-        else:
+    for k, path, gray, reason in cal_mod.read_gray_images(paths):
+        d = ViewDetection(path, reason=reason)
+        if gray is not None:
             size = size or (gray.shape[1], gray.shape[0])
             d.ids, d.corners, d.reason = detector.detect(gray)
         out.append(d)
