@@ -201,9 +201,14 @@ void Pipeline::drift_epoch(const EpochResult& e, const std::optional<filter::Fil
     if (est.status == resect::Status::kOk && !est.ambiguous) pose = est.pose;
   }
   const bool accumulate = moving && pose;
+  // Only this epoch's own bearings: a carried one was moved 0.1-0.3 s by the filter's rate, whose
+  // error (a few mrad on rough ground: close_epoch()) its sigma does not carry, and would build up
+  // as a false mount rotation.
+  const std::uint64_t this_epoch = stats_.epochs - 1;
   if (accumulate)
     for (std::size_t i = 0; i < comp_count; ++i) {
       const Record& r = comp_[i];
+      if (r.epoch != this_epoch) continue;
       const resect::Vec3& X = map_->beacons()[static_cast<std::size_t>(r.beacon)].position_m;
       const resect::Vec3 pred = pose->R_world_body.transpose() * (X - pose->position_m) - r.origin;
       const double info = 0.5 * (r.sqrt_info.transpose() * r.sqrt_info).trace();
