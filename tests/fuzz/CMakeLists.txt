@@ -64,5 +64,5 @@ lps_add_fuzzer(fuzz_lpsd_config fuzz_lpsd_config.cpp
                ${_camera_src}/ocam.cpp ${_camera_src}/ocam_calib_file.cpp
                ${_camera_src}/opencv_calibration.cpp)
 target_include_directories(fuzz_lpsd_config PRIVATE ${PROJECT_SOURCE_DIR}/firmware/src)
-target_link_libraries(fuzz_lpsd_config PRIVATE lps_nmea lps_filter lps_resect lps_serial
+target_link_libraries(fuzz_lpsd_config PRIVATE lps_nmea lps_filter lps_resect lps_serial lps_drift
                                                lps_config PkgConfig::LPS_FUZZ_YAMLCPP lps_warnings)
