@@ -102,8 +102,12 @@ def compare(nmea: Path, truth_csv: Path, frame: LocalFrame) -> dict:
     h2: list[float] = []
     hd: list[float] = []
     hdt = math.nan
+    h2_at: dict[str, float] = {}  # validated epochs by their hhmmss.ss
+    sigma_h_at: dict[str, float] = {}  # GST's sqrt(sd_lat^2 + sd_lon^2)
     for line in open(nmea, encoding="latin-1"):
         f = line.strip().split("*")[0].split(",")
+        if f[0].endswith("GST") and len(f) > 7 and f[6] and f[7]:
+            sigma_h_at[f[1]] = math.hypot(float(f[6]), float(f[7]))
         if f[0].endswith("HDT"):
             hdt = float(f[1]) if f[1] else math.nan
         if not f[0].endswith("GGA"):
@@ -119,11 +123,15 @@ def compare(nmea: Path, truth_csv: Path, frame: LocalFrame) -> dict:
         lon = (int(f[4][:3]) + float(f[4][3:]) / 60) * (1 if f[5] == "E" else -1)
         enu = frame.geodetic_to_enu(lat, lon, float(f[9]) + float(f[11])).reshape(3)
         h2.append((enu[0] - float(tr["x_m"])) ** 2 + (enu[1] - float(tr["y_m"])) ** 2)
+        h2_at[f[1]] = h2[-1]
         if math.isfinite(heading):
             true_h = (90.0 - float(tr["yaw_deg"])) % 360.0
             hd.append(((heading - true_h + 180.0) % 360.0) - 180.0)
     n = sum(quality.values())
+    # The error against the sigma the epoch reported (integrity: is the sigma honest?).
+    z = [math.sqrt(v) / sigma_h_at[t] for t, v in h2_at.items() if sigma_h_at.get(t, 0) > 0]
     return {
+        "validated_h_max_over_sigma": max(z) if z else math.nan,
         "epochs": n,
         "quality": quality,
         "validated_share": quality.get("4", 0) / n if n else 0.0,
@@ -187,6 +195,11 @@ def main() -> int:
         ("validated epochs (GGA 4)", f"{100 * acc['validated_share']:.1f} %", ">= 99 %"),
         ("horizontal RMS, validated", f"{100 * acc['validated_h_rms_m']:.2f} cm", "<= 2 cm"),
         ("horizontal max, validated", f"{100 * acc['validated_h_max_m']:.2f} cm", ""),
+        (
+            "horizontal max / its reported sigma (GST)",
+            f"{acc['validated_h_max_over_sigma']:.2f}",
+            "",
+        ),
         ("heading RMS, validated", f"{acc['validated_heading_rms_deg']:.4f} deg", "<= 0.1 deg"),
         ("latency p50", f"{summary.get('latency_p50_ms', math.nan):.2f} ms", ""),
         ("latency p99", f"{summary.get('latency_p99_ms', math.nan):.2f} ms", "<= 20 ms"),
