@@ -644,8 +644,7 @@ void Daemon::committed(protocol::FileKind kind) {
   }
 }
 
-void Daemon::emit_epoch(const EpochResult& e, std::int64_t now_ns) {
-  (void)now_ns;
+void Daemon::emit_epoch(const EpochResult& e) {
   const std::int64_t utc_ns = e.utc_ns != 0 ? e.utc_ns : e.t_ref_ns + utc_offset_ns_;
   if (have_emitted_ && utc_ns <= last_emitted_utc_ns_) {
     // Older than what the line already carried (a no-fix epoch written during a stall, then
@@ -659,13 +658,8 @@ void Daemon::emit_epoch(const EpochResult& e, std::int64_t now_ns) {
   const std::int64_t period = pipeline_->config().epoch_period_ns;
   if (have_emitted_ && utc_ns - last_emitted_utc_ns_ > period &&
       utc_ns - last_emitted_utc_ns_ <= Pipeline::kCatchUpNs)
-    for (std::int64_t u = last_emitted_utc_ns_ + period; u < utc_ns; u += period) {
-      EpochResult gap;
-      gap.utc_ns = u;
-      gap.t_ref_ns = u - utc_offset_ns_;
-      gap.integrity = nmea::Integrity::kNoFix;
-      emit_epoch(gap, now_ns);
-    }
+    for (std::int64_t u = last_emitted_utc_ns_ + period; u < utc_ns; u += period)
+      emit_epoch(no_fix_epoch(u));
   have_emitted_ = true;
   last_emitted_utc_ns_ = utc_ns;
   last_epoch_ = e;
@@ -716,6 +710,14 @@ void Daemon::emit_epoch(const EpochResult& e, std::int64_t now_ns) {
   }
 }
 
+EpochResult Daemon::no_fix_epoch(std::int64_t utc_ns) const {
+  EpochResult e;  // no state, no frame (frame_timestamp_ns 0: no latency, no truth row)
+  e.utc_ns = utc_ns;
+  e.t_ref_ns = utc_ns - utc_offset_ns_;
+  e.integrity = nmea::Integrity::kNoFix;
+  return e;
+}
+
 void Daemon::emit_no_fix(std::int64_t now_ns) {
   // On the epoch grid, one epoch per grid instant that has passed since the last one written
   // (at start-up, the instant just passed): consumers see the rate go on, never an instant
@@ -727,12 +729,7 @@ void Daemon::emit_no_fix(std::int64_t now_ns) {
                                    ? last_emitted_utc_ns_ + p
                                    : (now_utc >= 0 ? now_utc / p : (now_utc - p + 1) / p) * p;
   if (due_utc > now_utc) return;
-  EpochResult e;
-  e.utc_ns = due_utc;
-  e.t_ref_ns = due_utc - utc_offset_ns_;
-  e.frame_timestamp_ns = 0;
-  e.integrity = nmea::Integrity::kNoFix;
-  emit_epoch(e, now_ns);
+  emit_epoch(no_fix_epoch(due_utc));
 }
 
 void Daemon::write_epoch(std::int64_t frame_timestamp_ns) {
@@ -880,7 +877,7 @@ RunSummary Daemon::run(const std::atomic<bool>& stop) {
       if (!(w == source0->window())) source0->request_window(w);
     }
     if (closed) {
-      emit_epoch(pipeline_->epoch(), mono_ns());
+      emit_epoch(pipeline_->epoch());
       utc_offset_ns_ = source_offset_ns_ + realtime_offset_ns();
       pipeline_->set_utc_offset(utc_offset_ns_);
     }

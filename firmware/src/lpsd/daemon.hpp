@@ -84,7 +84,8 @@ class Daemon : private protocol::MaintenanceBackend {
                                 std::string* detail) override;
   void committed(protocol::FileKind kind) override;
 
-  void emit_epoch(const EpochResult& e, std::int64_t now_ns);
+  void emit_epoch(const EpochResult& e);
+  EpochResult no_fix_epoch(std::int64_t utc_ns) const;  // on the grid instant utc_ns
   void emit_no_fix(std::int64_t now_ns);
   void write_epoch(std::int64_t frame_timestamp_ns);
   void service_link(std::int64_t now_ns);

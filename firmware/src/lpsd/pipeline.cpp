@@ -318,7 +318,7 @@ void Pipeline::close_epoch(const source::FrameView& frame) noexcept {
           ? predicted
           : (config_.stale_motion_compensation ? filter_.extrapolate(e.t_ref_ns) : std::nullopt);
   // Motion is known once the filter's velocity is (after its first fixes): before, bearings are
-  // not compensated and the fix is stamped at their mean time instead of t_ref.
+  // not compensated (the fix is still stamped at their mean time, t_fix below).
   const bool motion_known = motion && motion->covariance.block<3, 3>(3, 3).diagonal().maxCoeff() <
                                           config_.max_velocity_sigma_for_compensation_mps *
                                               config_.max_velocity_sigma_for_compensation_mps;
@@ -332,18 +332,21 @@ void Pipeline::close_epoch(const source::FrameView& frame) noexcept {
   for (std::size_t i = 0; i < record_count_; ++i)
     if (records_[i].epoch == this_epoch) has_new_[static_cast<std::size_t>(records_[i].beacon)] = 1;
   // t_fix is the mean of this epoch's own bearings (carried ones are few, down-weighted by their
-  // motion error below, and would pull t_fix back towards the previous fix).
-  double sum_t_s = 0;
-  int n_t = 0;
-  for (int pass = 0; pass < 2 && n_t == 0; ++pass)
-    for (std::size_t i = 0; i < record_count_; ++i) {
-      const Record& raw = records_[i];
-      if (raw.epoch != this_epoch && (pass == 0 || has_new_[static_cast<std::size_t>(raw.beacon)]))
-        continue;
-      sum_t_s += 1e-9 * static_cast<double>(raw.t_ns - e.t_ref_ns);
-      ++n_t;
+  // motion error below, and would pull t_fix back towards the previous fix); of all of them when
+  // every one is carried.
+  double sum_new_s = 0, sum_all_s = 0;
+  int n_new = 0, n_all = 0;
+  for (std::size_t i = 0; i < record_count_; ++i) {
+    const double dt = 1e-9 * static_cast<double>(records_[i].t_ns - e.t_ref_ns);
+    sum_all_s += dt;
+    ++n_all;
+    if (records_[i].epoch == this_epoch) {
+      sum_new_s += dt;
+      ++n_new;
     }
-  std::int64_t t_fix_ns = n_t > 0 ? e.t_ref_ns + std::llround(1e9 * sum_t_s / n_t) : e.t_ref_ns;
+  }
+  const double mean_dt_s = n_new > 0 ? sum_new_s / n_new : (n_all > 0 ? sum_all_s / n_all : 0.0);
+  std::int64_t t_fix_ns = e.t_ref_ns + std::llround(1e9 * mean_dt_s);
   // The filter takes fixes in time order: never before the last one.
   if (filter_.initialized())
     t_fix_ns = std::min(e.t_ref_ns, std::max(t_fix_ns, filter_.last_fix_t_ns() + 1'000'000));
