@@ -9,8 +9,10 @@
 //    start, with its solid angle from the unprojection Jacobian) is rotated into the world by
 //    the camera's rotation at mid-frame; a ray below the horizon sees the flat Lambertian ground
 //    (darkened inside moving shadow bands, found by intersecting the ground plane), a ray above
-//    sees the sky with an aureole around the sun and the sun's disk. The background is cached
-//    and only recomputed when the rotation, window or exposure changes, or shadows move.
+//    sees the sky with an aureole around the sun and the sun's disk. Pixels an edge crosses (the
+//    horizon, a shadow's border: a neighbour of another class) average 4 x 4 sub-pixel rays, so
+//    an edge moves smoothly with the camera. The background is cached and only recomputed when
+//    the rotation, window or exposure changes, or shadows move.
 // 3. Point sources: each beacon's electrons (intensity towards the camera / R^2, attenuation,
 //    a log-normal scintillation gain with AR(1) correlation in time) spread by the PSF,
 //    integrated exactly over each pixel's area (erf differences of separable Gaussians), and
@@ -127,6 +129,7 @@ struct SyntheticCamera::Impl {
   std::vector<std::uint8_t> row_ready;
   // Per frame, window-sized use of full-sensor capacity.
   ZeroPages<float> bg, extra;
+  ZeroPages<std::uint8_t> bg_class;  // render_background's per-pixel class (edges)
   ZeroPages<std::uint16_t> pixels;
   std::vector<Box> touched;
   bool touched_overflow = false;
@@ -173,6 +176,7 @@ struct SyntheticCamera::Impl {
     omega.assign(n);
     row_ready.assign(static_cast<std::size_t>(H), 0);
     bg.assign(n);
+    bg_class.assign(n);
     extra.assign(n);
     pixels.assign(n);
     touched.reserve(s.beacons.beacons.size() + s.scene.flicker_lights.size() + kMaxGlints + 8);
@@ -302,7 +306,8 @@ struct SyntheticCamera::Impl {
     const int W = s.sensor.width;
     const double ex = exposure_s();
     const bool dynamic = !s.scene.shadows.empty();
-    ensure_rows(win.y, win.y + win.height - 1);
+    // The rows above and below the window too: the edge pass differentiates the rays.
+    ensure_rows(std::max(0, win.y - 1), std::min(s.sensor.height - 1, win.y + win.height));
     if (bg_valid && !dynamic && bg_win == win && bg_exposure_s == ex &&
         (bg_R - R_wc).cwiseAbs().maxCoeff() < 1e-12)
       return;
@@ -318,27 +323,79 @@ struct SyntheticCamera::Impl {
         s.scene.sun.disk ? static_cast<float>(photo.sun_disk_e_per_s_sr() * ex) : 0.f;
     const float exf = static_cast<float>(ex);
     const float half_bins = 0.5f * kAureoleBins;
+    // Radiance (electrons per pixel) along a camera ray; *cls: 0 sky, 1 lit ground, 2 shadow.
+    auto radiance = [&](float x, float y, float z, float o, std::uint8_t* cls) {
+      const float dz = r20 * x + r21 * y + r22 * z;
+      if (dz < 0) {
+        const float f = dynamic ? shadow_at(x, y, z, dz) : 1.f;
+        *cls = f < 1.f ? 2 : 1;
+        return ground * o * f;
+      }
+      *cls = 0;
+      const float c = s0 * x + s1 * y + s2 * z;
+      int bin = static_cast<int>((c + 1.0f) * half_bins);
+      bin = bin < 0 ? 0 : (bin >= kAureoleBins ? kAureoleBins - 1 : bin);
+      float v = aureole[bin] * exf * o;
+      if (c > cos_disk) v += disk * o;
+      return v;
+    };
     for (int y = 0; y < win.height; ++y) {
       const std::size_t src = static_cast<std::size_t>(win.y + y) * W + win.x;
       float* out = bg.data() + static_cast<std::size_t>(y) * win.width;
+      std::uint8_t* cl = bg_class.data() + static_cast<std::size_t>(y) * win.width;
       const float* px = rx.data() + src;
       const float* py = ry.data() + src;
       const float* pz = rz.data() + src;
       const float* po = omega.data() + src;
+      for (int x = 0; x < win.width; ++x) out[x] = radiance(px[x], py[x], pz[x], po[x], &cl[x]);
+    }
+    // A pixel integrates the radiance over its area: where the horizon or a shadow's edge crosses
+    // it (its class differs from a neighbour's), the point sample at its centre would move the
+    // edge in whole-pixel steps. There the radiance is averaged over 4 x 4 sub-pixel rays
+    // (interpolated from the ray table), so an edge moves smoothly with the camera.
+    for (int y = 0; y < win.height; ++y) {
+      std::uint8_t* cl = bg_class.data() + static_cast<std::size_t>(y) * win.width;
+      const std::uint8_t* below = y + 1 < win.height ? cl + win.width : nullptr;
       for (int x = 0; x < win.width; ++x) {
-        const float dz = r20 * px[x] + r21 * py[x] + r22 * pz[x];
-        float v;
-        if (dz < 0) {
-          v = ground * po[x];
-          if (dynamic) v *= shadow_at(px[x], py[x], pz[x], dz);
-        } else {
-          const float c = s0 * px[x] + s1 * py[x] + s2 * pz[x];
-          int bin = static_cast<int>((c + 1.0f) * half_bins);
-          bin = bin < 0 ? 0 : (bin >= kAureoleBins ? kAureoleBins - 1 : bin);
-          v = aureole[bin] * exf * po[x];
-          if (c > cos_disk) v += disk * po[x];
+        const std::uint8_t c = cl[x] & 3;
+        const bool right = x + 1 < win.width && (cl[x + 1] & 3) != c;
+        const bool down = below && (below[x] & 3) != c;
+        if (!right && !down) continue;
+        cl[x] |= 4;
+        if (right) cl[x + 1] |= 4;
+        if (down) bg_class[static_cast<std::size_t>(y + 1) * win.width + x] |= 4;
+      }
+    }
+    const int H = s.sensor.height;
+    for (int y = 0; y < win.height; ++y) {
+      const std::uint8_t* cl = bg_class.data() + static_cast<std::size_t>(y) * win.width;
+      float* out = bg.data() + static_cast<std::size_t>(y) * win.width;
+      const int v = win.y + y;
+      for (int x = 0; x < win.width; ++x) {
+        if (!(cl[x] & 4)) continue;
+        const int u = win.x + x;
+        const std::size_t i = static_cast<std::size_t>(v) * W + u;
+        // Ray derivatives per pixel (central differences, one-sided at the sensor's edge).
+        const std::size_t il = u > 0 ? i - 1 : i, ir = u + 1 < W ? i + 1 : i;
+        const std::size_t iu = v > 0 ? i - W : i, id = v + 1 < H ? i + W : i;
+        if (omega[il] == 0 || omega[ir] == 0 || omega[iu] == 0 || omega[id] == 0) continue;
+        const float sx = 1.f / static_cast<float>(ir - il);
+        const float sy = static_cast<float>(W) / static_cast<float>(id - iu);
+        const float dxx = (rx[ir] - rx[il]) * sx, dxy = (ry[ir] - ry[il]) * sx,
+                    dxz = (rz[ir] - rz[il]) * sx;
+        const float dyx = (rx[id] - rx[iu]) * sy, dyy = (ry[id] - ry[iu]) * sy,
+                    dyz = (rz[id] - rz[iu]) * sy;
+        float sum = 0;
+        std::uint8_t unused = 0;
+        for (int j = 0; j < 4; ++j) {
+          const float fy = (static_cast<float>(j) + 0.5f) * 0.25f - 0.5f;
+          for (int k = 0; k < 4; ++k) {
+            const float fx = (static_cast<float>(k) + 0.5f) * 0.25f - 0.5f;
+            sum += radiance(rx[i] + fx * dxx + fy * dyx, ry[i] + fx * dxy + fy * dyy,
+                            rz[i] + fx * dxz + fy * dyz, omega[i], &unused);
+          }
         }
-        out[x] = v;
+        out[x] = sum * (1.f / 16.f);
       }
     }
     bg_R = R_wc;
