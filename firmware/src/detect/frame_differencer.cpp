@@ -12,11 +12,16 @@ namespace lps::detect {
 namespace {
 constexpr double kAbsMeanPerSigma = 0.7978845608;  // E|N(0, s)| = s sqrt(2 / pi)
 constexpr double kAbsStdPerSigma = 0.6028102749;   // sd|N(0, s)| = s sqrt(1 - 2 / pi)
+constexpr int kRangeWidenShift = 3;  // the neighbourhood range is widened by a quarter of itself
 }  // namespace
 
 FrameDifferencer::FrameDifferencer(int full_width, int full_height, int bit_depth,
                                    DifferencerConfig config)
-    : full_w_(full_width), full_h_(full_height), bit_depth_(bit_depth), config_(config) {
+    : full_w_(full_width),
+      full_h_(full_height),
+      bit_depth_(bit_depth),
+      config_(config),
+      motion_(full_width, full_height, bit_depth, config.motion) {
   if (full_width < 2 || full_height < 2 || full_width > 16384 || full_height > 16384)
     throw std::invalid_argument("sensor size " + std::to_string(full_width) + "x" +
                                 std::to_string(full_height) + " out of range");
@@ -32,12 +37,18 @@ FrameDifferencer::FrameDifferencer(int full_width, int full_height, int bit_dept
     throw std::invalid_argument("threshold_refresh_rows must be >= 1");
   blocks_w_ = full_width / 2;
   blocks_h_ = full_height / 2;
-  const std::size_t blocks = static_cast<std::size_t>(blocks_w_) * blocks_h_;
+  if (config.motion.moving_hold_frames < 0)
+    throw std::invalid_argument("motion.moving_hold_frames must be >= 0");
+  stride_ = static_cast<std::size_t>(blocks_w_ + 2 * kMargin);
+  storage_h_ = blocks_h_ + 2 * kMargin;
+  const std::size_t blocks = stride_ * static_cast<std::size_t>(storage_h_);
   prev_.assign(blocks, 0);
+  cur_.assign(blocks, 0);
+  scratch_.assign(4 * (stride_ + 2), 0);
   last_diff_.assign(blocks, 0);
   mean_abs_.assign(blocks, 0);
   threshold_.assign(blocks, 0);
-  row_hit_.assign(static_cast<std::size_t>(blocks_h_), 0);
+  row_hit_.assign(static_cast<std::size_t>(storage_h_), 0);
   runs_.resize(kMaxRuns);
   acc_.resize(kMaxRegions);
   root_to_acc_.resize(kMaxRuns);
@@ -65,24 +76,33 @@ void FrameDifferencer::build_threshold_lut() {
   }
 }
 
+namespace {
+int floor_half(int a) { return a >> 1; }  // arithmetic shift: floor(a / 2)
+int ceil_half(int a) { return -((-a) >> 1); }
+}  // namespace
+
 double FrameDifferencer::modulation_dn(int px, int py) const {
-  const std::size_t i = static_cast<std::size_t>(py / 2) * blocks_w_ + px / 2;
-  return std::ldexp(static_cast<double>(mean_abs_[i]), -kFracBits);
+  const int bx = floor_half(px - offset_x_), by = floor_half(py - offset_y_);
+  if (bx < -kMargin || by < -kMargin || bx >= blocks_w_ + kMargin || by >= blocks_h_ + kMargin)
+    return 0;
+  return std::ldexp(static_cast<double>(mean_abs_[index(bx, by)]), -kFracBits);
 }
 
 double FrameDifferencer::threshold_dn(int px, int py) const {
-  const std::size_t i = static_cast<std::size_t>(py / 2) * blocks_w_ + px / 2;
-  return std::ldexp(static_cast<double>(threshold_[i]), -kFracBits);
+  const int bx = floor_half(px - offset_x_), by = floor_half(py - offset_y_);
+  if (bx < -kMargin || by < -kMargin || bx >= blocks_w_ + kMargin || by >= blocks_h_ + kMargin)
+    return 0;
+  return std::ldexp(static_cast<double>(threshold_[index(bx, by)]), -kFracBits);
 }
 
 void FrameDifferencer::update_span(const source::FrameView& f, int by, int bx0, int bx1, bool init,
                                    bool refresh) noexcept {
   if (bx1 <= bx0) return;
-  const int vy = 2 * by - f.window.y;
-  const int vx = 2 * bx0 - f.window.x;
+  const int vy = 2 * by + offset_y_ - f.window.y;
+  const int vx = 2 * bx0 + offset_x_ - f.window.x;
   const std::uint16_t* __restrict r0 = f.row(vy) + vx;
   const std::uint16_t* __restrict r1 = f.row(vy + 1) + vx;
-  const std::size_t base = static_cast<std::size_t>(by) * blocks_w_ + bx0;
+  const std::size_t base = index(bx0, by);
   std::uint16_t* __restrict sp = prev_.data() + base;
   std::uint32_t* __restrict mp = mean_abs_.data() + base;
   std::uint32_t* __restrict tp = threshold_.data() + base;
@@ -142,7 +162,155 @@ void FrameDifferencer::update_span(const source::FrameView& f, int by, int bx0, 
   if (refresh) {
     for (int i = 0; i < n; ++i) tp[i] = lut_[sp[i]];
   }
-  if (hit) row_hit_[static_cast<std::size_t>(by)] = 1;
+  if (hit) row_hit_[static_cast<std::size_t>(by + kMargin)] = 1;
+}
+
+void FrameDifferencer::sum_span(const source::FrameView& f, int by, int bx0, int bx1) noexcept {
+  const int vy = 2 * by + offset_y_ - f.window.y;
+  const int vx = 2 * bx0 + offset_x_ - f.window.x;
+  const std::uint16_t* __restrict r0 = f.row(vy) + vx;
+  const std::uint16_t* __restrict r1 = f.row(vy + 1) + vx;
+  std::uint16_t* __restrict cp = cur_.data() + index(bx0, by);
+  const std::uint32_t mask = (1u << bit_depth_) - 1u;
+  for (int i = 0; i < bx1 - bx0; ++i) {
+    cp[i] = static_cast<std::uint16_t>((r0[2 * i] & mask) + (r0[2 * i + 1] & mask) +
+                                       (r1[2 * i] & mask) + (r1[2 * i + 1] & mask));
+  }
+}
+
+// The difference against the 3x3 neighbourhood's range (header), for the blocks [bx0, bx1) of row
+// by: the overlap of this view and the previous one, rows [oy0, oy1). The neighbourhood is cut at
+// the overlap's edge (edge values repeated), so the loops are branch-free and vectorise.
+void FrameDifferencer::neighbourhood_span(int by, int bx0, int bx1, int oy0, int oy1,
+                                          bool refresh) noexcept {
+  if (bx1 <= bx0) return;
+  const int up = std::max(by - 1, oy0), down = std::min(by + 1, oy1 - 1);
+  const int n = bx1 - bx0;
+  // Vertical min / max of S' and S per column, at scratch index 1..n (0 and n + 1 repeat the
+  // edges).
+  std::uint16_t* __restrict pmin = scratch_.data();
+  std::uint16_t* __restrict pmax = pmin + (stride_ + 2);
+  std::uint16_t* __restrict cmin = pmax + (stride_ + 2);
+  std::uint16_t* __restrict cmax = cmin + (stride_ + 2);
+  {
+    const std::uint16_t* __restrict pu = prev_.data() + index(bx0, up);
+    const std::uint16_t* __restrict pc = prev_.data() + index(bx0, by);
+    const std::uint16_t* __restrict pd = prev_.data() + index(bx0, down);
+    const std::uint16_t* __restrict cu = cur_.data() + index(bx0, up);
+    const std::uint16_t* __restrict cc = cur_.data() + index(bx0, by);
+    const std::uint16_t* __restrict cd = cur_.data() + index(bx0, down);
+    for (int i = 0; i < n; ++i) {
+      pmin[i + 1] = std::min(std::min(pu[i], pc[i]), pd[i]);
+      pmax[i + 1] = std::max(std::max(pu[i], pc[i]), pd[i]);
+      cmin[i + 1] = std::min(std::min(cu[i], cc[i]), cd[i]);
+      cmax[i + 1] = std::max(std::max(cu[i], cc[i]), cd[i]);
+    }
+    for (std::uint16_t* v : {pmin, pmax, cmin, cmax}) {
+      v[0] = v[1];
+      v[n + 1] = v[n];
+    }
+  }
+  const std::size_t base = index(bx0, by);
+  const std::uint16_t* __restrict sp = prev_.data() + base;
+  const std::uint16_t* __restrict cp = cur_.data() + base;
+  std::uint32_t* __restrict mp = mean_abs_.data() + base;
+  std::uint32_t* __restrict tp = threshold_.data() + base;
+  std::int16_t* __restrict dp = last_diff_.data() + base;
+  const int shift = config_.ema_shift;
+  std::uint32_t hit = 0;
+  for (int i = 0; i < n; ++i) {
+    std::int32_t lo_p = std::min(std::min(pmin[i], pmin[i + 1]), pmin[i + 2]);
+    std::int32_t hi_p = std::max(std::max(pmax[i], pmax[i + 1]), pmax[i + 2]);
+    std::int32_t lo_c = std::min(std::min(cmin[i], cmin[i + 1]), cmin[i + 2]);
+    std::int32_t hi_c = std::max(std::max(cmax[i], cmax[i + 1]), cmax[i + 2]);
+    // Widened by a fraction of itself: at a texture's peak the blocks' samples miss the crest
+    // that a sub-pixel move brings under a block.
+    const std::int32_t wp = (hi_p - lo_p) >> kRangeWidenShift,
+                       wc = (hi_c - lo_c) >> kRangeWidenShift;
+    lo_p -= wp;
+    hi_p += wp;
+    lo_c -= wc;
+    hi_c += wc;
+    const std::int32_t s = cp[i], sv = sp[i];
+    // Distance of S from [lo_p, hi_p] and of S' from [lo_c, hi_c]; the larger.
+    const std::int32_t d1 = std::max(std::max(s - hi_p, lo_p - s), 0);
+    const std::int32_t d2 = std::max(std::max(sv - hi_c, lo_c - sv), 0);
+    const std::int32_t a = std::max(d1, d2) << kFracBits;
+    const std::int32_t mv = static_cast<std::int32_t>(mp[i]);
+    const std::int32_t next = mv + ((a - mv) >> shift);
+    mp[i] = static_cast<std::uint32_t>(next);
+    dp[i] = 0;
+    hit |= static_cast<std::uint32_t>(static_cast<std::uint32_t>(next) > tp[i]);
+  }
+  if (refresh) {
+    for (int i = 0; i < n; ++i) tp[i] = lut_[cp[i]];
+  }
+  if (hit) row_hit_[static_cast<std::size_t>(by + kMargin)] = 1;
+}
+
+void FrameDifferencer::track_motion(const source::FrameView& f) noexcept {
+  shift_ = {};
+  if (!config_.motion.enabled) return;
+  const MotionConfig& mc = config_.motion;
+  const FrameMotion m = motion_.update(f);
+  stats_.motion = m;
+  if (moving_frames_ > 0) --moving_frames_;
+  if (!m.estimated) return;
+  // Shifts within twice their own noise are not accumulated: a still camera's reference grid
+  // does not random-walk. Slow motion below that is what the differencer handles unaided.
+  // An axis without an estimate this frame (the halves disagreed: a glint storm, a beacon
+  // blinking on the only feature) keeps moving as it did the frame before, once: a shaking
+  // camera's image does not stop for a frame, and a still one's last shift was zero.
+  auto axis = [](const AxisMotion& a, double* last, bool* extrapolated) {
+    if (!a.valid) {
+      const double v = *extrapolated ? 0.0 : *last;
+      *extrapolated = true;
+      *last = 0;
+      return v;
+    }
+    *extrapolated = false;
+    *last = std::abs(a.shift_px) > 2.0 * a.sigma_px ? a.shift_px : 0.0;
+    return *last;
+  };
+  const double dx = axis(m.x, &last_dx_, &extrapolated_x_);
+  const double dy = axis(m.y, &last_dy_, &extrapolated_y_);
+  motion_x_ += dx;
+  motion_y_ += dy;
+  const int nx = static_cast<int>(std::lround(motion_x_)) + anchor_x_;
+  const int ny = static_cast<int>(std::lround(motion_y_)) + anchor_y_;
+  shift_ = {dx, dy, 0, m.centre_x_px, m.centre_y_px, nx - offset_x_, ny - offset_y_};
+  if (m.rotation_valid) shift_.rotation_rad = m.rotation_rad;
+  offset_x_ = nx;
+  offset_y_ = ny;
+  const double residual =
+      std::max(std::abs(dx - shift_.whole_dx_px), std::abs(dy - shift_.whole_dy_px));
+  if (std::max(std::abs(dx), std::abs(dy)) > mc.moving_px || residual > mc.moving_px)
+    moving_frames_ = mc.moving_hold_frames + 1;
+}
+
+// Moves the reference grid by (kx, ky) blocks (reference = old reference - k) and the state with
+// it, when the image has moved so far that the view would leave the grid's margin.
+void FrameDifferencer::recentre(int kx, int ky) noexcept {
+  const std::ptrdiff_t off =
+      static_cast<std::ptrdiff_t>(ky) * static_cast<std::ptrdiff_t>(stride_) + kx;
+  auto move = [off](auto& v) {
+    const auto n = static_cast<std::ptrdiff_t>(v.size());
+    if (off > 0 && off < n) {
+      std::copy(v.begin() + off, v.end(), v.begin());
+    } else if (off < 0 && -off < n) {
+      std::copy_backward(v.begin(), v.end() + off, v.end());
+    }
+  };
+  move(prev_);
+  move(mean_abs_);
+  move(threshold_);
+  move(last_diff_);
+  anchor_x_ += 2 * kx;
+  anchor_y_ += 2 * ky;
+  offset_x_ += 2 * kx;
+  offset_y_ += 2 * ky;
+  previous_blocks_.x -= kx;
+  previous_blocks_.y -= ky;
 }
 
 std::span<const Region> FrameDifferencer::process(const source::FrameView& f) noexcept {
@@ -158,18 +326,36 @@ std::span<const Region> FrameDifferencer::process(const source::FrameView& f) no
     stats_.overflow = true;
     return {};
   }
-  // Whole blocks inside the view.
-  const int bx0 = (w.x + 1) / 2, bx1 = (w.x + w.width) / 2;
-  const int by0 = (w.y + 1) / 2, by1 = (w.y + w.height) / 2;
+  track_motion(f);
+  // Whole reference blocks inside the view.
+  int bx0 = ceil_half(w.x - offset_x_), bx1 = floor_half(w.x + w.width - offset_x_);
+  int by0 = ceil_half(w.y - offset_y_), by1 = floor_half(w.y + w.height - offset_y_);
+  if (bx0 < -kMargin || bx1 > blocks_w_ + kMargin || by0 < -kMargin || by1 > blocks_h_ + kMargin) {
+    const int kx =
+        bx0 < -kMargin || bx1 > blocks_w_ + kMargin ? bx0 - (blocks_w_ - (bx1 - bx0)) / 2 : 0;
+    const int ky =
+        by0 < -kMargin || by1 > blocks_h_ + kMargin ? by0 - (blocks_h_ - (by1 - by0)) / 2 : 0;
+    recentre(kx, ky);
+    bx0 -= kx;
+    bx1 -= kx;
+    by0 -= ky;
+    by1 -= ky;
+  }
   const source::Window& p = previous_blocks_;
   const int ox0 = std::max(bx0, p.x), ox1 = std::min(bx1, p.x + p.width);
   const int oy0 = std::max(by0, p.y), oy1 = std::min(by1, p.y + p.height);
   const int refresh = config_.threshold_refresh_rows;
   const int phase = static_cast<int>(frame_count_ % static_cast<std::uint64_t>(refresh));
-  std::fill(row_hit_.begin() + by0, row_hit_.begin() + by1, std::uint8_t{0});
+  std::fill(row_hit_.begin() + (by0 + kMargin), row_hit_.begin() + (by1 + kMargin),
+            std::uint8_t{0});
+  const bool neighbourhood = have_previous_ && moving_frames_ > 0;
+  stats_.neighbourhood_test = neighbourhood;
+  if (neighbourhood) {
+    for (int by = by0; by < by1; ++by) sum_span(f, by, bx0, bx1);
+  }
   for (int by = by0; by < by1; ++by) {
     const bool row_known = have_previous_ && by >= oy0 && by < oy1 && ox1 > ox0;
-    const bool refresh_row = (by % refresh) == phase;
+    const bool refresh_row = ((by + kMargin) % refresh) == phase;
     if (!row_known) {
       update_span(f, by, bx0, bx1, true, false);
       stats_.reinitialised = true;
@@ -177,8 +363,20 @@ std::span<const Region> FrameDifferencer::process(const source::FrameView& f) no
     }
     if (ox0 > bx0 || ox1 < bx1) stats_.reinitialised = true;
     update_span(f, by, bx0, ox0, true, false);
-    update_span(f, by, ox0, ox1, false, refresh_row);
+    if (neighbourhood) {
+      neighbourhood_span(by, ox0, ox1, oy0, oy1, refresh_row);
+    } else {
+      update_span(f, by, ox0, ox1, false, refresh_row);
+    }
     update_span(f, by, ox1, bx1, true, false);
+  }
+  // The neighbourhood test read S' and S side by side: this frame's sums become S' now.
+  if (neighbourhood) {
+    for (int by = oy0; by < oy1 && ox1 > ox0; ++by) {
+      std::copy(cur_.begin() + static_cast<std::ptrdiff_t>(index(ox0, by)),
+                cur_.begin() + static_cast<std::ptrdiff_t>(index(ox1, by)),
+                prev_.begin() + static_cast<std::ptrdiff_t>(index(ox0, by)));
+    }
   }
   have_previous_ = true;
   previous_blocks_ = {bx0, by0, bx1 - bx0, by1 - by0};
@@ -198,10 +396,10 @@ void FrameDifferencer::label(int by0, int by1, int bx0, int bx1) noexcept {
     return i;
   };
   for (int by = by0; by < by1; ++by) {
-    if (!row_hit_[static_cast<std::size_t>(by)]) continue;
-    const std::size_t base = static_cast<std::size_t>(by) * blocks_w_;
-    const std::uint32_t* mp = mean_abs_.data() + base;
-    const std::uint32_t* tp = threshold_.data() + base;
+    if (!row_hit_[static_cast<std::size_t>(by + kMargin)]) continue;
+    // Indexed by reference block column bx (>= -kMargin: inside the row's storage).
+    const std::uint32_t* mp = mean_abs_.data() + index(0, by);
+    const std::uint32_t* tp = threshold_.data() + index(0, by);
     const int row_begin = run_count_;
     for (int bx = bx0; bx < bx1; ++bx) {
       if (mp[bx] <= tp[bx]) continue;
@@ -250,14 +448,14 @@ void FrameDifferencer::label(int by0, int by1, int bx0, int bx1) noexcept {
     }
     Acc& a = acc_[k];
     const Run& r = runs_[i];
-    const std::size_t base = static_cast<std::size_t>(r.row) * blocks_w_;
     for (int bx = r.x0; bx <= r.x1; ++bx) {
-      const std::uint32_t m = mean_abs_[base + bx];
-      const float floor = noise_mean_fraction_ * static_cast<float>(threshold_[base + bx]);
+      const std::size_t bi = index(bx, r.row);
+      const std::uint32_t m = mean_abs_[bi];
+      const float floor = noise_mean_fraction_ * static_cast<float>(threshold_[bi]);
       const double wgt = std::max(0.0, static_cast<double>(m) - floor);
       a.w += wgt;
-      a.wx += wgt * (2 * bx + 0.5);
-      a.wy += wgt * (2 * r.row + 0.5);
+      a.wx += wgt * (2 * bx + offset_x_ + 0.5);
+      a.wy += wgt * (2 * r.row + offset_y_ + 0.5);
       if (m > a.peak_m || a.blocks == 0) {
         a.peak_m = m;
         a.peak_bx = bx;
@@ -277,19 +475,19 @@ void FrameDifferencer::label(int by0, int by1, int bx0, int bx1) noexcept {
       continue;
     }
     Region& g = regions_[region_count_++];
-    const std::size_t pi = static_cast<std::size_t>(a.peak_by) * blocks_w_ + a.peak_bx;
+    const std::size_t pi = index(a.peak_bx, a.peak_by);
     const double peak_dn = std::ldexp(static_cast<double>(a.peak_m), -kFracBits);
-    g.x = a.w > 0 ? a.wx / a.w : 2 * a.peak_bx + 0.5;
-    g.y = a.w > 0 ? a.wy / a.w : 2 * a.peak_by + 0.5;
-    g.peak_x = 2 * a.peak_bx;
-    g.peak_y = 2 * a.peak_by;
+    g.x = a.w > 0 ? a.wx / a.w : 2 * a.peak_bx + offset_x_ + 0.5;
+    g.y = a.w > 0 ? a.wy / a.w : 2 * a.peak_by + offset_y_ + 0.5;
+    g.peak_x = 2 * a.peak_bx + offset_x_;
+    g.peak_y = 2 * a.peak_by + offset_y_;
     g.amplitude_dn = static_cast<float>(peak_dn);
     g.peak_snr = static_cast<float>(peak_dn / lut_sigma_[prev_[pi]]);
     g.blocks = a.blocks;
-    g.x0 = 2 * a.bx0;
-    g.y0 = 2 * a.by0;
-    g.x1 = 2 * a.bx1 + 1;
-    g.y1 = 2 * a.by1 + 1;
+    g.x0 = 2 * a.bx0 + offset_x_;
+    g.y0 = 2 * a.by0 + offset_y_;
+    g.x1 = 2 * a.bx1 + 1 + offset_x_;
+    g.y1 = 2 * a.by1 + 1 + offset_y_;
   }
   stats_.regions = region_count_;
 }

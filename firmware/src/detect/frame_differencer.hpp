@@ -19,26 +19,39 @@
 // they are regions like any other, or too large (max_region_blocks) to be a beacon; optionally
 // (reject_one_frame_events) a step that is undone the next frame is taken back from M, since a
 // beacon's shortest run is two frames.
-// Readout windows: state is kept in full-sensor block coordinates; blocks of the current view that
-// were not in the previous view start afresh (M = 0, S' = S), so a window change never produces a
-// burst of false modulation. Assumptions: monochrome or raw values where a beacon's 2x2 block sum
-// modulates; bit_depth <= 14. Outputs: span of Region, valid until the next process().
-// Allocation: all buffers are sized in configure(); process() never allocates.
+// Motion (MotionConfig, on by default): a shaking camera moves every edge of the scene (the
+// horizon, shadow edges) by pixels between frames, and each would flicker like a beacon. The
+// image's translation between frames is estimated (detect/global_motion.hpp) and the state is
+// kept on a stabilised reference grid, image = reference + a whole-pixel offset that follows the
+// accumulated motion, so a scene point stays in one block and a beacon keeps blinking in one
+// place. The offset is whole pixels, so up to half a pixel (plus the estimate's error) is left;
+// while the image moves (a shift above moving_px within the last moving_hold_frames), each block's
+// difference is taken against the range of its 3x3 neighbourhood, both ways: |S - clamp(S, min,
+// max of the previous frame's S' around it)| and |S' - clamp(S', min, max of this frame's S)|,
+// the larger (an edge that moved by less than a block lies within its neighbours' range; a
+// beacon turning on exceeds the previous neighbourhood and one turning off the present one). The
+// range is widened by an eighth of itself: at a texture's crest the blocks' samples miss the
+// peak that a sub-pixel move brings under a block. Detail at the scale of the blocks (periods
+// under ~8 px) moving by a fraction of a pixel still differences. The test costs a beacon the
+// neighbourhood's noise range, so it is used only while moving. The grid has a 32-block margin
+// round the sensor; when the image has moved further, the state is moved back (one copy).
+// Readout windows: blocks of the current view that were not in the previous view (on the
+// reference grid) start afresh (M = 0, S' = S), so a window change or the image moving past the
+// view's edge never produces a burst of false modulation. Assumptions: monochrome or raw values
+// where a beacon's 2x2 block sum modulates; bit_depth <= 14. Outputs: span of Region in
+// full-sensor pixels of this frame, valid until the next process().
+// Allocation: all buffers are sized in the constructor; process() never allocates.
 #pragma once
 
 #include <cstdint>
 #include <span>
 #include <vector>
 
+#include "detect/detector_config.hpp"
+#include "detect/global_motion.hpp"
 #include "source/frame.hpp"
 
 namespace lps::detect {
-
-struct NoiseModel {
-  double dn_per_e = 0.1;       // conversion gain at the frame's analogue gain
-  double read_noise_dn = 0.3;  // read noise, DN
-  double black_level_dn = 0;
-};
 
 struct DifferencerConfig {
   NoiseModel noise;
@@ -50,6 +63,23 @@ struct DifferencerConfig {
   // the glints scenario it lifts detection from 0.77 to 0.93, but while driving with a rolling
   // shutter it costs acquisitions (correct ID within 0.5 s 0.67 -> 0.33); see docs/detection.md.
   bool reject_one_frame_events = false;
+  MotionConfig motion;  // global motion compensation (on by default)
+};
+
+// How the image moved this frame relative to the previous one (content at p then is at p + d
+// now): the estimate (a shift and a small rotation, so the displacement depends on the pixel),
+// and the whole pixels by which the differencer moved its stabilised grid. The tracker moves its
+// tracks by dx_at / dy_at.
+struct ImageShift {
+  double dx_px = 0, dy_px = 0;  // at (centre_x_px, centre_y_px)
+  double rotation_rad = 0;      // about that point
+  double centre_x_px = 0, centre_y_px = 0;
+  int whole_dx_px = 0, whole_dy_px = 0;
+
+  // The displacement of the content at full-sensor pixel (x, y), small-angle rotation.
+  double dx_at(double, double y) const { return dx_px - rotation_rad * (y - centre_y_px); }
+  double dy_at(double x, double) const { return dy_px + rotation_rad * (x - centre_x_px); }
+  bool zero() const { return dx_px == 0 && dy_px == 0 && rotation_rad == 0; }
 };
 
 // One connected region of modulation, full-sensor pixel coordinates.
@@ -66,8 +96,11 @@ struct DifferencerStats {
   int candidate_blocks = 0;
   int regions = 0;
   int rejected_large = 0;
-  bool overflow = false;       // runs or regions beyond capacity were dropped this frame
-  bool reinitialised = false;  // some blocks started afresh (first frame or window change)
+  bool overflow = false;            // runs or regions beyond capacity were dropped this frame
+  bool reinitialised = false;       // some blocks started afresh (first frame or window change)
+  FrameMotion motion;               // this frame's global motion estimate (motion compensation on)
+  bool neighbourhood_test = false;  // the image is moving: differences were taken against the
+                                    // 3x3 block neighbourhood's range
 };
 
 class FrameDifferencer {
@@ -84,9 +117,14 @@ class FrameDifferencer {
   std::span<const Region> process(const source::FrameView& frame) noexcept;
 
   const DifferencerStats& stats() const { return stats_; }
+  // This frame's image motion (zero with motion compensation off).
+  const ImageShift& shift() const { return shift_; }
   const DifferencerConfig& config() const { return config_; }
   // Forget all history (e.g. after a stall): the next frame starts afresh everywhere.
-  void reset() { have_previous_ = false; }
+  void reset() {
+    have_previous_ = false;
+    motion_.reset();
+  }
 
   // Block-level state for tests and tools: the running mean |dS| and threshold, DN.
   double modulation_dn(int px, int py) const;
@@ -94,13 +132,28 @@ class FrameDifferencer {
 
  private:
   void build_threshold_lut();
+  // Block (bx, by) of the stabilised reference grid: storage index, and the view pixel of its
+  // top-left corner.
+  std::size_t index(int bx, int by) const {
+    return static_cast<std::size_t>(by + kMargin) * stride_ +
+           static_cast<std::size_t>(bx + kMargin);
+  }
   void update_span(const source::FrameView& f, int by, int bx0, int bx1, bool init,
                    bool refresh) noexcept;
+  void sum_span(const source::FrameView& f, int by, int bx0, int bx1) noexcept;
+  void neighbourhood_span(int by, int bx0, int bx1, int oy0, int oy1, bool refresh) noexcept;
+  void track_motion(const source::FrameView& f) noexcept;
+  void recentre(int kx, int ky) noexcept;
   void label(int by0, int by1, int bx0, int bx1) noexcept;
 
   int full_w_, full_h_, bit_depth_;
   DifferencerConfig config_;
   int blocks_w_, blocks_h_;
+  // The reference grid extends kMargin blocks beyond the sensor on every side, so the image can
+  // move that far before the state is moved back (recentre).
+  static constexpr int kMargin = 32;
+  std::size_t stride_ = 0;  // blocks per storage row
+  int storage_h_ = 0;
   static constexpr int kFracBits = 8;     // fixed-point fraction bits of M
   float noise_mean_fraction_;             // noise mean of M as a fraction of the threshold
   std::vector<std::uint16_t> prev_;       // S' per block
@@ -109,9 +162,19 @@ class FrameDifferencer {
   std::vector<std::uint32_t> threshold_;  // per block, same units as M
   std::vector<std::uint32_t> lut_;        // block sum -> threshold
   std::vector<float> lut_sigma_;          // block sum -> sigma_d
-  std::vector<std::uint8_t> row_hit_;     // block row has a candidate
+  std::vector<std::uint8_t> row_hit_;     // block row has a candidate (storage rows)
+  std::vector<std::uint16_t> cur_;        // this frame's S (neighbourhood test)
+  std::vector<std::uint16_t> scratch_;    // 4 rows: vertical min / max of S' and S (+2 edges)
+  GlobalMotion motion_;
+  double motion_x_ = 0, motion_y_ = 0;  // accumulated image motion, pixels
+  int offset_x_ = 0, offset_y_ = 0;     // whole pixels: image = reference + offset
+  int anchor_x_ = 0, anchor_y_ = 0;     // offset - round(accumulated motion): recentring
+  int moving_frames_ = 0;               // neighbourhood test on while > 0
+  double last_dx_ = 0, last_dy_ = 0;    // the last frame's applied shift (extrapolation)
+  bool extrapolated_x_ = false, extrapolated_y_ = false;
+  ImageShift shift_;
   bool have_previous_ = false;
-  source::Window previous_blocks_;  // in block coordinates
+  source::Window previous_blocks_;  // in reference block coordinates
   std::uint64_t frame_count_ = 0;
 
   struct Run {

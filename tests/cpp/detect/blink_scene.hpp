@@ -4,6 +4,8 @@
 // offset, integrated over the exposure; the sensor adds Poisson (normal approximation) and read
 // noise, a black level and quantisation. Clutter: steady bright spots, glints (random one-frame
 // flashes), a 100 Hz flicker light (|sin|^2 of the mains) and a vertical edge vibrating sideways.
+// A shaking camera (shake_*): the whole image moves, the horizon (a pixel-integrated step), the
+// smooth texture, the spots and the edges with it (the fixed random texture does not move).
 // Seeded: every scene is reproducible from its seed.
 #pragma once
 
@@ -54,6 +56,15 @@ struct SceneConfig {
   double glint_e = 20000;
   std::int64_t line_time_ns = 0;
   std::uint64_t seed = 1;
+  // The camera shakes: image offset (shake_x_px sin(2 pi shake_hz t), shake_y_px sin(2 pi
+  // shake_hz t + 1)) at mid-exposure.
+  double shake_x_px = 0, shake_y_px = 0, shake_hz = 12;
+  double horizon_y = -1;  // > 0: above this row (at rest) the sky adds sky_extra_e
+  double sky_extra_e = 0;
+  // +- amplitude of a smooth pattern that moves with the image (periods 13-29 px: detail at the
+  // scale of the 2 x 2 blocks moving by a fraction of a pixel defeats differencing, see
+  // detect/frame_differencer.hpp)
+  double smooth_texture_e = 0;
 };
 
 class BlinkScene {
@@ -94,6 +105,18 @@ class BlinkScene {
     return lit / (t1 - t0);
   }
 
+  // The image offset of the shaking camera at time t (seconds), pixels.
+  double shake_x(double t) const { return c_.shake_x_px * std::sin(2 * M_PI * c_.shake_hz * t); }
+  double shake_y(double t) const {
+    return c_.shake_y_px * std::sin(2 * M_PI * c_.shake_hz * t + 1.0);
+  }
+  // Mid-exposure time of frame `index`, seconds.
+  double t_mid(std::uint64_t index) const {
+    return (1e9 + static_cast<double>(index) * static_cast<double>(frame_ns()) +
+            0.5 * c_.exposure_s * 1e9) *
+           1e-9;
+  }
+
   // Renders frame `index` of the whole sensor; the returned view is valid until the next call.
   source::FrameView render(std::uint64_t index, source::Window window = {}) {
     if (window.width == 0) window = {0, 0, c_.width, c_.height};
@@ -101,6 +124,22 @@ class BlinkScene {
     std::fill(electrons_.begin(), electrons_.end(), c_.background_e);
     for (std::size_t i = 0; i < electrons_.size(); ++i) electrons_[i] += texture_[i];
     const double t_mid = (static_cast<double>(t0_ns) + 0.5 * c_.exposure_s * 1e9) * 1e-9;
+    const double ox = shake_x(t_mid), oy = shake_y(t_mid);
+    if (c_.horizon_y > 0 || c_.smooth_texture_e > 0) {
+      for (int y = 0; y < c_.height; ++y) {
+        // Sky: the part of the pixel above the (moved) horizon.
+        const double sky =
+            c_.horizon_y > 0 ? std::clamp(c_.horizon_y + oy - (y - 0.5), 0.0, 1.0) * c_.sky_extra_e
+                             : 0.0;
+        const double ty = std::sin(2 * M_PI * (y - oy) / 13.1 + 0.5);
+        for (int x = 0; x < c_.width; ++x) {
+          const double tx =
+              std::sin(2 * M_PI * (x - ox) / 17.3) + 0.5 * std::sin(2 * M_PI * (x - ox) / 29.1);
+          electrons_[static_cast<std::size_t>(y) * c_.width + x] +=
+              sky + c_.smooth_texture_e * tx * ty / 1.5;
+        }
+      }
+    }
     truth_on_.assign(spots.size(), 0.0);
     for (std::size_t s = 0; s < spots.size(); ++s) {
       const Spot& sp = spots[s];
@@ -111,7 +150,7 @@ class BlinkScene {
         f = on_fraction(switched ? sp.switch_id : sp.id, tb, tb + c_.exposure_s);
       }
       truth_on_[s] = f;
-      const double x = sp.x + sp.vx * (t_mid - 1.0), y = sp.y + sp.vy * (t_mid - 1.0);
+      const double x = sp.x + sp.vx * (t_mid - 1.0) + ox, y = sp.y + sp.vy * (t_mid - 1.0) + oy;
       add_gaussian(x, y, sp.sigma_px, sp.signal_e * f);
     }
     for (const Flicker& fl : flickers) {
@@ -119,7 +158,7 @@ class BlinkScene {
       add_gaussian(fl.x, fl.y, fl.sigma_px, fl.signal_e * ph * ph);
     }
     for (const Edge& e : edges) {
-      const double xe = e.x + e.amplitude_px * std::sin(2 * M_PI * e.hz * t_mid);
+      const double xe = e.x + e.amplitude_px * std::sin(2 * M_PI * e.hz * t_mid) + ox;
       for (int y = 0; y < c_.height; ++y)
         for (int x = 0; x < c_.width; ++x) {
           // Pixel-integrated step: the lit fraction of the pixel right of the edge.

@@ -1,0 +1,196 @@
+// Global image motion from integral projections (method in global_motion.hpp).
+#include "detect/global_motion.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+namespace lps::detect {
+
+namespace {
+constexpr double kMinDepthSigma = 6.0;
+constexpr double kHalvesAgreePx = 2.0;
+}  // namespace
+
+GlobalMotion::GlobalMotion(int full_width, int full_height, int bit_depth, MotionConfig config)
+    : full_w_(full_width), full_h_(full_height), bit_depth_(bit_depth), config_(config) {
+  if (config.search_px < 2 || 2 * config.search_px + 1 > kMaxCandidates)
+    throw std::invalid_argument("motion.search_px must be in 2.." +
+                                std::to_string((kMaxCandidates - 1) / 2));
+  if (!(config.max_sigma_px > 0)) throw std::invalid_argument("motion.max_sigma_px must be > 0");
+  storage_.assign(2 * static_cast<std::size_t>(full_width + 3 * full_height), 0);
+  std::uint32_t* next = storage_.data();
+  for (ProfileSet& set : profiles_) {
+    set.col_all = next;
+    next += full_width;
+    for (std::uint32_t** row : {&set.row_all, &set.row_a, &set.row_b}) {
+      *row = next;
+      next += full_height;
+    }
+  }
+}
+
+AxisMotion GlobalMotion::estimate(const std::uint32_t* p, const std::uint32_t* q, int n,
+                                  int begin_p, int begin_q, int s_lo, int s_hi,
+                                  double samples_per_bin) const noexcept {
+  AxisMotion out;
+  out.sigma_px = std::numeric_limits<double>::infinity();
+  // Mean-removed squared difference per sample of P(x) and Q(x - s); its overlap length.
+  auto cost = [&](int s, int* len) {
+    const int x0 = std::max(begin_p, begin_q + s), x1 = std::min(begin_p + n, begin_q + n + s);
+    *len = x1 - x0;
+    if (*len < std::max(8, n / 2)) return std::numeric_limits<double>::infinity();
+    // Integer sums (a bin is at most 16384 rows x 2^14 DN, so d^2 summed over 16384 bins fits
+    // in 64 bits): exact, and the loop vectorises.
+    std::int64_t sd = 0, sd2 = 0;
+    const std::uint32_t* __restrict pp = p + (x0 - begin_p);
+    const std::uint32_t* __restrict qq = q + (x0 - s - begin_q);
+    for (int i = 0; i < *len; ++i) {
+      const std::int64_t d = static_cast<std::int64_t>(pp[i]) - static_cast<std::int64_t>(qq[i]);
+      sd += d;
+      sd2 += d * d;
+    }
+    const double sum = static_cast<double>(sd);
+    return (static_cast<double>(sd2) - sum * sum / *len) / *len;
+  };
+  const int m = s_hi - s_lo + 1;
+  if (m < 3 || m > kMaxCandidates) return out;
+  double c[kMaxCandidates];
+  int best = 0;  // index into c
+  for (int i = 0; i < m; ++i) {
+    int len = 0;
+    c[i] = cost(s_lo + i, &len);
+    if (c[i] < c[best]) best = i;
+  }
+  // The best shift must be inside the range searched, with finite neighbours.
+  if (best == 0 || best == m - 1 || !std::isfinite(c[best - 1]) || !std::isfinite(c[best]) ||
+      !std::isfinite(c[best + 1]))
+    return out;
+  int best_len = 0;
+  cost(s_lo + best, &best_len);
+  const double a = c[best - 1], b = c[best], d = c[best + 1];
+  // A featureless profile's costs are noise about one level, with shallow dips anywhere: the
+  // minimum must lie below the typical cost (the median) by kMinDepthSigma standard deviations
+  // of a cost (a mean of len squared differences: sd = mean * sqrt(2 / len)).
+  double sorted[kMaxCandidates];
+  std::copy(c, c + m, sorted);
+  std::nth_element(sorted, sorted + m / 2, sorted + m);
+  if (!(sorted[m / 2] - b > kMinDepthSigma * b * std::sqrt(2.0 / best_len))) return out;
+  const double denom = a + d - 2 * b;
+  if (!(denom > 0)) return out;
+  const double sub = std::clamp(0.5 * (a - d) / denom, -0.5, 0.5);
+  // The shift's noise comes from what is left at the best shift: sensor noise, and whatever else
+  // changed (a beacon or glint, a moving shadow), which is as bad as noise for the shift. A floor
+  // of one DN of quantisation per summed pixel keeps a noiseless scene finite.
+  const double var_residual = std::max(b, samples_per_bin / 6.0);
+  const double curvature_sum = 0.5 * denom * best_len;
+  out.shift_px = s_lo + best + sub;
+  out.sigma_px = std::sqrt(var_residual / curvature_sum);
+  out.valid = out.sigma_px <= config_.max_sigma_px;
+  return out;
+}
+
+AxisMotion GlobalMotion::estimate_axis(const Profile& now, const Profile& before,
+                                       const Profile (&now_halves)[2],
+                                       const Profile (&before_halves)[2], double samples_per_bin,
+                                       int predicted, AxisMotion (&half)[2]) const noexcept {
+  half[0] = half[1] = {0, std::numeric_limits<double>::infinity(), false};
+  // Around the last frame's shift: the image's motion changes little from one frame to the next,
+  // and a periodic scene (crop rows) has other minima a period away.
+  const int k = config_.search_px;
+  const AxisMotion whole = estimate(now.p, before.p, now.n, now.begin, before.begin, predicted - k,
+                                    predicted + k, samples_per_bin);
+  if (!whole.valid) return {0, whole.sigma_px, false};
+  // Each half of the view on its own (the left and right columns, for either axis) must find the
+  // same shift: a chance alignment of glints, or of one beacon with another's light, happens in
+  // one place, a camera's motion moves both halves.
+  const int s = static_cast<int>(std::lround(whole.shift_px));
+  for (int i = 0; i < 2; ++i) {
+    const Profile& a = now_halves[i];
+    const Profile& b = before_halves[i];
+    half[i] = estimate(a.p, b.p, a.n, a.begin, b.begin, s - 2, s + 2, a.samples_per_bin);
+  }
+  const double tolerance =
+      std::max(kHalvesAgreePx, 3.0 * std::hypot(half[0].sigma_px, half[1].sigma_px));
+  if (!half[0].valid || !half[1].valid || std::abs(half[0].shift_px - half[1].shift_px) > tolerance)
+    return {0, std::numeric_limits<double>::infinity(), false};
+  return whole;
+}
+
+FrameMotion GlobalMotion::update(const source::FrameView& f) noexcept {
+  FrameMotion m;
+  const source::Window& w = f.window;
+  if (f.width < 16 || f.height < 16 || w.width != f.width || w.height != f.height ||
+      w.x + w.width > full_w_ || w.y + w.height > full_h_) {
+    have_previous_ = false;
+    return m;
+  }
+  // Gradient-magnitude projections: column x collects |I(x + 1, y) - I(x, y)| over the rows, row
+  // y collects |I(x, y + 1) - I(x, y)| over the columns, and over the left and right columns
+  // apart. A horizontal edge (the horizon) has no x gradient, so moving it up or down leaves the
+  // column profile as it was.
+  const std::uint32_t mask = (1u << bit_depth_) - 1u;
+  const int w1 = f.width - 1, h1 = f.height - 1;
+  const int xm = w1 / 2;
+  ProfileSet& cur = profiles_[current_];
+  std::fill(cur.col_all, cur.col_all + w1, 0u);
+  for (int y = 0; y < h1; ++y) {
+    const std::uint16_t* __restrict r = f.row(y);
+    const std::uint16_t* __restrict d = f.row(y + 1);
+    std::uint32_t* __restrict col = cur.col_all;
+    // One pass over the row for both gradients, split at the middle column for the halves.
+    auto pass = [&](int x0, int x1) {
+      std::uint32_t sum = 0;
+      for (int x = x0; x < x1; ++x) {
+        const std::int32_t v = static_cast<std::int32_t>(r[x] & mask);
+        const std::int32_t gx = static_cast<std::int32_t>(r[x + 1] & mask) - v;
+        const std::int32_t gy = static_cast<std::int32_t>(d[x] & mask) - v;
+        col[x] += static_cast<std::uint32_t>(gx < 0 ? -gx : gx);
+        sum += static_cast<std::uint32_t>(gy < 0 ? -gy : gy);
+      }
+      return sum;
+    };
+    const std::uint32_t left = pass(0, xm), right = pass(xm, w1);
+    cur.row_a[y] = left;
+    cur.row_b[y] = right;
+    cur.row_all[y] = left + right;
+  }
+  const source::Window& p = previous_;
+  if (have_previous_ && p.width == w.width && p.height == w.height) {
+    const ProfileSet& old = profiles_[1 - current_];
+    // x: the column profile, and its left and right halves; y: the row profile, and the row
+    // profiles of the left and right columns.
+    const double rows = h1, cols = w1;
+    const int xn = w1 / 2;
+    AxisMotion halves[2];
+    m.x = estimate_axis({cur.col_all, w1, w.x, rows}, {old.col_all, w1, p.x, rows},
+                        {{cur.col_all, xn, w.x, rows}, {cur.col_all + xn, w1 - xn, w.x + xn, rows}},
+                        {{old.col_all, xn, p.x, rows}, {old.col_all + xn, w1 - xn, p.x + xn, rows}},
+                        rows, predicted_x_, halves);
+    m.y = estimate_axis({cur.row_all, h1, w.y, cols}, {old.row_all, h1, p.y, cols},
+                        {{cur.row_a, h1, w.y, 0.5 * cols}, {cur.row_b, h1, w.y, 0.5 * cols}},
+                        {{old.row_a, h1, p.y, 0.5 * cols}, {old.row_b, h1, p.y, 0.5 * cols}}, cols,
+                        predicted_y_, halves);
+    m.centre_x_px = w.x + 0.5 * w1;
+    m.centre_y_px = w.y + 0.5 * h1;
+    // The halves' centres are half the view's width apart; a difference within twice its noise
+    // is no rotation.
+    const double spread = halves[1].shift_px - halves[0].shift_px;
+    if (m.y.valid && halves[0].valid && halves[1].valid &&
+        std::abs(spread) > 2.0 * std::hypot(halves[0].sigma_px, halves[1].sigma_px)) {
+      m.rotation_rad = spread / (0.5 * w1);
+      m.rotation_valid = true;
+    }
+    m.estimated = true;
+  }
+  predicted_x_ = m.x.valid ? static_cast<int>(std::lround(m.x.shift_px)) : 0;
+  predicted_y_ = m.y.valid ? static_cast<int>(std::lround(m.y.shift_px)) : 0;
+  current_ = 1 - current_;
+  previous_ = w;
+  have_previous_ = true;
+  return m;
+}
+
+}  // namespace lps::detect

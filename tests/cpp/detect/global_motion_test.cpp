@@ -1,0 +1,188 @@
+// Tests of lps::detect::GlobalMotion (image shift between frames from gradient projections) and of
+// the differencer's motion compensation: a shaking camera's moving horizon is not modulation.
+#include "detect/global_motion.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "blink_scene.hpp"
+#include "codebook/cyclic_code.hpp"
+#include "detect/frame_differencer.hpp"
+#include "support/alloc_counter.hpp"
+
+namespace lps::detect {
+namespace {
+
+const codebook::Codebook& book() {
+  static const codebook::Codebook b;
+  return b;
+}
+
+// A 12 Hz shake of +-3 px (x) and +-4 px (y): up to ~0.8 px and ~1 px a frame at 300 fps.
+test::SceneConfig shaking_scene(std::uint64_t seed) {
+  test::SceneConfig c;
+  c.width = 320;
+  c.height = 96;
+  c.background_e = 3000;
+  c.shake_x_px = 3;
+  c.shake_y_px = 4;
+  c.horizon_y = 40.3;
+  c.sky_extra_e = 4000;
+  c.smooth_texture_e = 1500;
+  c.seed = seed;
+  return c;
+}
+
+struct Errors {
+  int frames = 0, valid_x = 0, valid_y = 0;
+  double max_x = 0, max_y = 0, ss_x = 0, ss_y = 0;
+};
+
+Errors run(const test::SceneConfig& c, int frames, double glint_rate = 0) {
+  test::SceneConfig cc = c;
+  cc.glint_rate = glint_rate;
+  test::BlinkScene scene(cc, book());
+  GlobalMotion gm(c.width, c.height, c.bit_depth, MotionConfig{});
+  Errors e;
+  for (int i = 0; i < frames; ++i) {
+    const auto k = static_cast<std::uint64_t>(i);
+    const FrameMotion m = gm.update(scene.render(k));
+    if (i == 0) {
+      EXPECT_FALSE(m.estimated);
+      continue;
+    }
+    EXPECT_TRUE(m.estimated);
+    ++e.frames;
+    const double tx = scene.shake_x(scene.t_mid(k)) - scene.shake_x(scene.t_mid(k - 1));
+    const double ty = scene.shake_y(scene.t_mid(k)) - scene.shake_y(scene.t_mid(k - 1));
+    if (m.x.valid) {
+      ++e.valid_x;
+      e.max_x = std::max(e.max_x, std::abs(m.x.shift_px - tx));
+      e.ss_x += (m.x.shift_px - tx) * (m.x.shift_px - tx);
+    }
+    if (m.y.valid) {
+      ++e.valid_y;
+      e.max_y = std::max(e.max_y, std::abs(m.y.shift_px - ty));
+      e.ss_y += (m.y.shift_px - ty) * (m.y.shift_px - ty);
+    }
+  }
+  return e;
+}
+
+TEST(GlobalMotion, FollowsAShakingTexturedScene) {
+  const Errors e = run(shaking_scene(3), 300);
+  std::printf("shift error RMS x %.3f y %.3f px, largest %.3f %.3f px\n",
+              std::sqrt(e.ss_x / e.valid_x), std::sqrt(e.ss_y / e.valid_y), e.max_x, e.max_y);
+  EXPECT_EQ(e.valid_x, e.frames);
+  EXPECT_EQ(e.valid_y, e.frames);
+  // x sees the smooth texture: the parabola is exact for it. y is dominated by the horizon, a
+  // sharp step whose cost is not a parabola: the sub-pixel part locks by up to ~0.3 px (the
+  // differencer's neighbourhood test takes that up).
+  EXPECT_LT(std::sqrt(e.ss_x / e.valid_x), 0.05) << "seed 3";
+  EXPECT_LT(e.max_x, 0.15) << "seed 3";
+  EXPECT_LT(std::sqrt(e.ss_y / e.valid_y), 0.15) << "seed 3";
+  EXPECT_LT(e.max_y, 0.35) << "seed 3";
+}
+
+TEST(GlobalMotion, AFeaturelessAxisReportsNoShift) {
+  // The horizon alone: vertical motion is seen, horizontal motion cannot be (and does not change
+  // the image), so x is reported unobservable rather than guessed.
+  test::SceneConfig c = shaking_scene(4);
+  c.smooth_texture_e = 0;
+  const Errors e = run(c, 300);
+  EXPECT_GE(e.valid_y, e.frames - 3);
+  EXPECT_LT(std::sqrt(e.ss_y / e.valid_y), 0.15) << "seed 4";
+  EXPECT_LE(e.valid_x, 3) << "seed 4";
+}
+
+TEST(GlobalMotion, GlintsOnAStillFlatSceneAreNoMotion) {
+  // Dozens of one-frame glints a frame: two of them lying s apart in consecutive frames is a dip
+  // in one half's cost at s, which the other half does not share.
+  test::SceneConfig c = shaking_scene(5);
+  c.shake_x_px = c.shake_y_px = 0;
+  c.horizon_y = -1;
+  c.smooth_texture_e = 0;
+  c.glint_e = 30000;
+  test::SceneConfig cc = c;
+  cc.glint_rate = 40;
+  test::BlinkScene scene(cc, book());
+  GlobalMotion gm(c.width, c.height, c.bit_depth, MotionConfig{});
+  int moved = 0;
+  for (std::uint64_t i = 0; i < 300; ++i) {
+    const FrameMotion m = gm.update(scene.render(i));
+    if ((m.x.valid && std::abs(m.x.shift_px) > 0.5) || (m.y.valid && std::abs(m.y.shift_px) > 0.5))
+      ++moved;
+  }
+  EXPECT_LE(moved, 3) << "seed 5";
+}
+
+TEST(GlobalMotion, AWindowChangeGivesNoEstimate) {
+  test::SceneConfig c = shaking_scene(6);
+  test::BlinkScene scene(c, book());
+  GlobalMotion gm(c.width, c.height, c.bit_depth, MotionConfig{});
+  EXPECT_FALSE(gm.update(scene.render(0, {0, 0, 320, 96})).estimated);
+  EXPECT_TRUE(gm.update(scene.render(1, {0, 0, 320, 96})).estimated);
+  EXPECT_FALSE(gm.update(scene.render(2, {0, 16, 320, 64})).estimated);  // another size
+  EXPECT_TRUE(gm.update(scene.render(3, {0, 16, 320, 64})).estimated);
+}
+
+TEST(GlobalMotion, RejectsABadConfiguration) {
+  MotionConfig m;
+  m.search_px = 1;
+  EXPECT_THROW(GlobalMotion(64, 48, 10, m), std::invalid_argument);
+  m.search_px = 40;  // more candidates than the cost table holds
+  EXPECT_THROW(GlobalMotion(64, 48, 10, m), std::invalid_argument);
+}
+
+// The differencer on the shaking scene with two blinking beacons: with motion compensation the
+// horizon and the texture make (almost) no regions and the beacons keep theirs; without it the
+// moving horizon is modulation everywhere along it.
+struct RegionCount {
+  int near_beacons = 0, elsewhere = 0;
+  long allocations = 0;  // in process() after the first frames
+};
+
+RegionCount count_regions(bool compensate) {
+  const test::SceneConfig c = shaking_scene(8);
+  test::BlinkScene scene(c, book());
+  scene.spots.push_back({.id = 5, .x = 60.3, .y = 52.6, .signal_e = 6000});
+  scene.spots.push_back({.id = 700, .x = 250.7, .y = 47.2, .signal_e = 6000});
+  DifferencerConfig d;
+  const auto n = test::scene_noise(c);
+  d.noise = {n.dn_per_e, n.read_noise_dn, n.black_dn};
+  d.motion.enabled = compensate;
+  FrameDifferencer det(c.width, c.height, c.bit_depth, d);
+  RegionCount r;
+  for (std::uint64_t i = 0; i < 400; ++i) {
+    const source::FrameView v = scene.render(i);
+    const long a0 = test::allocation_count();
+    const auto regions = det.process(v);
+    if (i < 30) continue;
+    r.allocations += test::allocation_count() - a0;
+    const double ox = scene.shake_x(scene.t_mid(i)), oy = scene.shake_y(scene.t_mid(i));
+    for (const Region& g : regions) {
+      bool near = false;
+      for (const test::Spot& s : scene.spots)
+        near = near || std::hypot(g.x - (s.x + ox), g.y - (s.y + oy)) < 6;
+      (near ? r.near_beacons : r.elsewhere)++;
+    }
+  }
+  return r;
+}
+
+TEST(FrameDifferencerMotion, AShakingHorizonIsNotModulation) {
+  const RegionCount on = count_regions(true), off = count_regions(false);
+  std::printf("regions near the beacons / elsewhere: compensated %d / %d, not %d / %d\n",
+              on.near_beacons, on.elsewhere, off.near_beacons, off.elsewhere);
+  // 370 frames x 2 beacons; the neighbourhood test costs a beacon on this textured ground some
+  // frames (600 of 740 seen), and leaves ~0.1 false regions a frame where without compensation
+  // there are ~20.
+  EXPECT_EQ(on.allocations, 0);  // the motion estimate and the neighbourhood test included
+  EXPECT_GE(on.near_beacons, 500);
+  EXPECT_LE(on.elsewhere, 80);
+  EXPECT_GE(off.elsewhere, 3000);  // the comparison: the same scene without compensation
+}
+
+}  // namespace
+}  // namespace lps::detect
