@@ -11,6 +11,8 @@ namespace lps::decode {
 namespace {
 constexpr int kHalf = BeaconTracker::kPatch / 2;
 constexpr std::size_t kMaxPairs = 4096;
+constexpr double kShakingPx = 0.3;  // an image shift this large: the camera is shaking
+constexpr int kShakingHoldFrames = 60;
 }  // namespace
 
 BeaconTracker::BeaconTracker(const codebook::ChipDecoder& chips, TrackerConfig config)
@@ -59,6 +61,7 @@ void BeaconTracker::start_track(const detect::Region& r) {
     t.frames_since_fit = 1000;
     t.lit_t_ns = 0;
     t.lit_x = t.lit_y = t.vel_x = t.vel_y = 0;
+    t.carry_x = t.carry_y = 0;
     t.head = 0;
     t.count = 0;
     t.associated = true;
@@ -210,11 +213,22 @@ void BeaconTracker::sample(Track& t, const source::FrameView& f) noexcept {
     }
     const double lx = ax + w.x + (sw > 0 ? sx / sw : 0.0);
     const double ly = ay + w.y + (sw > 0 ? sy / sw : 0.0);
+    // How far the spot was from where this track expected it: beacon-like tracks' misses are
+    // the image motion the detector could not see (common_motion).
+    if (t.lit_t_ns != 0 && t.flips >= config_.min_flips && innovation_count_ < kMaxTracks) {
+      innovation_x_[static_cast<std::size_t>(innovation_count_)] = static_cast<float>(lx - pred_x);
+      innovation_y_[static_cast<std::size_t>(innovation_count_++)] =
+          static_cast<float>(ly - pred_y);
+    }
     if (t.lit_t_ns != 0) {
       const double dt = 1e-9 * static_cast<double>(t_ns - t.lit_t_ns);
       const double max_speed = 3.0 / (1e-9 * frame_ns_);  // px/s: 3 px a frame
       if (dt > 0 && dt < 10 * frame_ns_ * 1e-9) {
-        const double g = 0.1;
+        // Smoothed longer while the camera shakes: the step between two lit frames then
+        // carries what the image-motion estimate left of the shaking (up to a pixel a frame),
+        // which averages out over a few vibration periods; a spot's own motion (driving) is
+        // steady.
+        const double g = shaking_frames_ > 0 ? 0.03 : 0.1;
         t.vel_x += g * (std::clamp((lx - t.lit_x) / dt, -max_speed, max_speed) - t.vel_x);
         t.vel_y += g * (std::clamp((ly - t.lit_y) / dt, -max_speed, max_speed) - t.vel_y);
       }
@@ -222,6 +236,7 @@ void BeaconTracker::sample(Track& t, const source::FrameView& f) noexcept {
     t.lit_x = lx;
     t.lit_y = ly;
     t.lit_t_ns = t_ns;
+    t.lit_this_frame = true;
   }
   if (!on) {
     const int vx = t.cx - w.x, vy = t.cy - w.y;
@@ -322,6 +337,35 @@ void BeaconTracker::sample(Track& t, const source::FrameView& f) noexcept {
   }
 }
 
+// All beacons move together when the camera turns: the median of this frame's innovations (lit,
+// beacon-like tracks: where the spot was found minus where the track predicted it) is image
+// motion that the detector's estimate missed (a scene without features along an axis), and the
+// tracks that were not lit this frame move by it too, so an off beacon is still under its
+// aperture when it comes back on. Needs two innovations within a pixel of their median.
+void BeaconTracker::common_motion() noexcept {
+  const int n = innovation_count_;
+  if (n < 2) return;
+  auto median = [n](std::array<float, kMaxTracks>& v) {
+    std::nth_element(v.begin(), v.begin() + n / 2, v.begin() + n);
+    return v[static_cast<std::size_t>(n / 2)];
+  };
+  std::array<float, kMaxTracks> ix = innovation_x_, iy = innovation_y_;
+  const float mx = median(ix), my = median(iy);
+  int agree = 0;
+  for (int i = 0; i < n; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    if (std::abs(innovation_x_[k] - mx) < 1.0f && std::abs(innovation_y_[k] - my) < 1.0f) ++agree;
+  }
+  if (agree < 2 || (std::abs(mx) < 0.25f && std::abs(my) < 0.25f)) return;
+  for (Track& t : tracks_) {
+    if (!t.active || t.lit_this_frame || t.lit_t_ns == 0) continue;
+    t.lit_x += mx;
+    t.lit_y += my;
+    t.x += mx;
+    t.y += my;
+  }
+}
+
 void BeaconTracker::try_decode(Track& t) noexcept {
   const double period = frames_.period_ns();
   if (t.count < 2) return;
@@ -383,10 +427,35 @@ void BeaconTracker::try_decode(Track& t) noexcept {
   ++t.decodes;
 }
 
-std::span<const Observation> BeaconTracker::update(
-    const source::FrameView& f, std::span<const detect::Region> regions) noexcept {
+std::span<const Observation> BeaconTracker::update(const source::FrameView& f,
+                                                   std::span<const detect::Region> regions,
+                                                   const detect::ImageShift& shift) noexcept {
   stats_ = {};
   observation_count_ = 0;
+  if (std::abs(shift.dx_px) + std::abs(shift.dy_px) > kShakingPx) {
+    shaking_frames_ = kShakingHoldFrames;
+  } else if (shaking_frames_ > 0) {
+    --shaking_frames_;
+  }
+  if (!shift.zero()) {
+    for (Track& t : tracks_) {
+      if (!t.active) continue;
+      const double dx = shift.dx_at(t.x, t.y), dy = shift.dy_at(t.x, t.y);
+      t.x += dx;
+      t.y += dy;
+      t.lit_x += dx;
+      t.lit_y += dy;
+      // The patch (and its background) moves with the scene in whole pixels.
+      t.carry_x += dx;
+      t.carry_y += dy;
+      const int mx = static_cast<int>(std::lround(t.carry_x));
+      const int my = static_cast<int>(std::lround(t.carry_y));
+      t.cx += mx;
+      t.cy += my;
+      t.carry_x -= mx;
+      t.carry_y -= my;
+    }
+  }
   const std::size_t nr = std::min(regions.size(), region_used_.size());
   // Gated pairs, nearest first.
   std::size_t np = 0;
@@ -444,6 +513,8 @@ std::span<const Observation> BeaconTracker::update(
     if (!near) start_track(regions[ri]);
   }
   state_count_ = 0;
+  innovation_count_ = 0;
+  for (Track& t : tracks_) t.lit_this_frame = false;
   for (Track& t : tracks_) {
     if (!t.active) continue;
     if (t.associated) {
@@ -467,6 +538,7 @@ std::span<const Observation> BeaconTracker::update(
     states_[state_count_++] = {t.serial, t.identified, t.id,         t.x,       t.y,        t.age,
                                t.missed, t.confidence, t.chip0_t_ns, t.decodes, t.amplitude};
   }
+  common_motion();
   return {observations_.data(), observation_count_};
 }
 

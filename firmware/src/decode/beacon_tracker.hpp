@@ -24,9 +24,12 @@
 // background), i.e. the modulation amplitude, with its own sigma, reported only when significant.
 // Outputs per frame: identified observations in on frames, fixed capacity.
 // Assumptions: beacons are at least gate_px apart in the image; one track per beacon (a second
-// track that decodes to an ID already held nearby is dropped); image motion below ~1 px a frame
-// (no global motion compensation: heavy vibration is not handled). Allocation: all storage is
-// sized at construction; update() never allocates.
+// track that decodes to an ID already held nearby is dropped); own image motion below ~1 px a frame
+// beyond the image's global motion, which the detector estimates (detect::ImageShift, a shift
+// and a rotation): tracks, their lit positions and their background patches move with it (a
+// patch by whole pixels, carrying the rest, so its background stays on the same piece of scene);
+// what the detector missed (an axis without features) the lit tracks' common innovation moves
+// the others by. Allocation: all storage is sized at construction; update() never allocates.
 #pragma once
 
 #include <array>
@@ -113,10 +116,13 @@ class BeaconTracker {
   // chips must outlive the tracker. Throws std::invalid_argument for a bad configuration.
   BeaconTracker(const codebook::ChipDecoder& chips, TrackerConfig config);
 
-  // One frame: its regions from the detector (same frame). Returns the identified observations
+  // One frame: its regions from the detector (same frame) and the image's motion since the
+  // previous frame (FrameDifferencer::shift(); zero without motion compensation): every track
+  // moves with it before it is associated and sampled. Returns the identified observations
   // (valid until the next call). Never allocates, never throws.
   std::span<const Observation> update(const source::FrameView& frame,
-                                      std::span<const detect::Region> regions) noexcept;
+                                      std::span<const detect::Region> regions,
+                                      const detect::ImageShift& shift = {}) noexcept;
 
   // The live tracks after the last update (identified or not).
   std::span<const TrackState> tracks() const { return {states_.data(), state_count_}; }
@@ -144,17 +150,20 @@ class BeaconTracker {
     double amplitude = 0;         // exponential mean of the fitted amplitude, DN
     std::int64_t lit_t_ns = 0;    // last frame classified on (0: none yet)
     double lit_x = 0, lit_y = 0, vel_x = 0, vel_y = 0;  // its position, px, and velocity, px/s
+    double carry_x = 0, carry_y = 0;  // image motion not yet applied to the patch (< 0.5 px)
     std::array<float, kPatch * kPatch> background{};
     std::array<codebook::FrameSample, kHistory> history{};
     std::array<float, kHistory> sigma{};  // each sample's noise (the noise model), DN
     int head = 0, count = 0;              // ring buffer
     bool associated = false;
+    bool lit_this_frame = false;
   };
 
   void start_track(const detect::Region& r);
   void sample(Track& t, const source::FrameView& f) noexcept;
   void recentre(Track& t, int cx, int cy) noexcept;
   void try_decode(Track& t) noexcept;
+  void common_motion() noexcept;
   bool off_level(const Track& t, int n, float* off, float* upper) noexcept;
   bool classify(const Track& t, float level, float sigma, bool* on) noexcept;
 
@@ -174,6 +183,9 @@ class BeaconTracker {
     int track, region;
   };
   std::vector<Pair> pairs_;
+  std::array<float, kMaxTracks> innovation_x_{}, innovation_y_{};
+  int innovation_count_ = 0;
+  int shaking_frames_ = 0;  // > 0: the image moved by more than kShakingPx lately
   std::vector<std::uint8_t> region_used_;
   TrackerStats stats_;
 };

@@ -46,7 +46,8 @@ struct Pipeline {
     return t;
   }
   std::span<const Observation> step(const source::FrameView& v) {
-    return tracker.update(v, det.process(v));
+    const auto regions = det.process(v);
+    return tracker.update(v, regions, det.shift());
   }
 
   detect::FrameDifferencer det;
@@ -109,6 +110,72 @@ TEST(BeaconTracker, RollingShutterAndSlowMotionStillDecode) {
   }
   EXPECT_EQ(wrong, 0) << "seed 7";
   EXPECT_GT(right, 200) << "seed 7";
+}
+
+// A camera shaken by the vehicle (+-3 px x, +-4 px y at 12 Hz, up to a pixel a frame) over a
+// horizon: the detector follows the image, the tracks move with it, both beacons decode and their
+// observations stay on the spots. Without motion compensation the same scene decodes neither.
+struct ShakeRun {
+  int right = 0, wrong = 0, first = -1;
+  double max_error_px = 0;
+  long allocations = 0;
+};
+
+ShakeRun run_shaking(bool compensate) {
+  test::SceneConfig c;
+  c.width = 320;
+  c.height = 96;
+  c.background_e = 3000;
+  c.shake_x_px = 3;
+  c.shake_y_px = 4;
+  c.horizon_y = 40.3;
+  c.sky_extra_e = 4000;
+  c.smooth_texture_e = 600;
+  c.seed = 41;
+  test::BlinkScene scene(c, book());
+  scene.spots.push_back({.id = 12, .x = 60.3, .y = 52.6, .signal_e = 8000});
+  scene.spots.push_back(
+      {.id = 900, .x = 250.7, .y = 49.2, .signal_e = 8000, .clock_offset_s = 0.1});
+  detect::DifferencerConfig d = Pipeline::differencer_config(c);
+  d.motion.enabled = compensate;
+  detect::FrameDifferencer det(c.width, c.height, c.bit_depth, d);
+  BeaconTracker tracker(chips(), Pipeline::tracker_config(c));
+  ShakeRun r;
+  for (int i = 0; i < 600; ++i) {
+    const auto k = static_cast<std::uint64_t>(i);
+    const source::FrameView v = scene.render(k);
+    const long a0 = test::allocation_count();
+    const auto regions = det.process(v);
+    const auto obs = tracker.update(v, regions, det.shift());
+    if (i > 100) r.allocations += test::allocation_count() - a0;
+    const double ox = scene.shake_x(scene.t_mid(k)), oy = scene.shake_y(scene.t_mid(k));
+    for (const Observation& o : obs) {
+      const test::Spot* s =
+          o.id == 12 ? &scene.spots[0] : (o.id == 900 ? &scene.spots[1] : nullptr);
+      if (!s) {
+        ++r.wrong;
+        continue;
+      }
+      ++r.right;
+      if (r.first < 0) r.first = i;
+      r.max_error_px = std::max(r.max_error_px, std::hypot(o.x - (s->x + ox), o.y - (s->y + oy)));
+    }
+  }
+  return r;
+}
+
+TEST(BeaconTracker, AShakingCameraStillDecodes) {
+  const ShakeRun on = run_shaking(true), off = run_shaking(false);
+  std::printf(
+      "shaking: compensated %d observations (first at frame %d, largest error %.3f px), "
+      "not compensated %d\n",
+      on.right, on.first, on.max_error_px, off.right);
+  EXPECT_EQ(on.wrong, 0) << "seed 41";
+  EXPECT_GE(on.right, 300) << "seed 41";
+  EXPECT_LE(on.first, 150) << "seed 41";
+  EXPECT_LT(on.max_error_px, 0.5) << "seed 41";
+  EXPECT_EQ(on.allocations, 0);
+  EXPECT_LT(off.right, on.right / 4);  // the comparison: the shaking is what defeats it
 }
 
 TEST(BeaconTracker, CentroidRmseWithinTheBound) {
