@@ -4,11 +4,14 @@
 // Frames: 1456x1088 (IMX296 full frame) and a 1456x96 band, 10-bit, a sunlit-vegetation
 // background (2,000 e mean with +-1,000 e fixed texture), Poisson + read noise, eight beacons
 // blinking at one chip every two frames. 16 frames are rendered once; every iteration processes
-// the next one, so both sides difference real noisy frames. The OpenCV peer works on 16-bit
-// Mats: absdiff(frame, previous) -> threshold(THRESH_BINARY) at a fixed 8-sigma level ->
-// convertTo(CV_8U) (connectedComponents needs 8-bit) -> connectedComponentsWithStats (8-way);
-// it has no noise model, no history and no sub-pixel output, so it is the lower bound of any
-// frame-differencing detector. Both run single-threaded (cv::setNumThreads(0)).
+// the next one, so both sides difference real noisy frames. "shaking" frames move the whole
+// scene by up to +-2 px in x and +-3 px in y from frame to frame (the vibration case: motion
+// estimated, the neighbourhood test on); "without_motion_compensation" is the differencer alone.
+// The OpenCV peer works on 16-bit Mats: absdiff(frame, previous) -> threshold(THRESH_BINARY) at a
+// fixed 8-sigma level -> convertTo(CV_8U) (connectedComponents needs 8-bit) ->
+// connectedComponentsWithStats (8-way); it has no noise model, no history and no sub-pixel output,
+// so it is the lower bound of any frame-differencing detector. Both run single-threaded
+// (cv::setNumThreads(0)).
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
@@ -34,22 +37,33 @@ struct Frames {
   std::vector<std::vector<std::uint16_t>> data;
 };
 
-const Frames& frames() {
-  static const Frames f = [] {
-    Frames out;
-    std::mt19937_64 rng(7);
-    std::normal_distribution<double> n01(0, 1);
-    std::uniform_real_distribution<double> u(-1, 1);
-    std::vector<double> texture(static_cast<std::size_t>(kWidth) * kHeight);
-    for (double& t : texture) t = 2000 + 1000 * u(rng);
-    const lps::codebook::Codebook book;
-    for (int k = 0; k < kFrames; ++k) {
-      std::vector<double> e = texture;
+// The shaking camera's image offset in frame k, pixels (a 12 Hz-like wobble of +-3 px).
+int shake_x(int k) { return static_cast<int>(std::lround(2.0 * std::sin(0.7 * k))); }
+int shake_y(int k) { return static_cast<int>(std::lround(3.0 * std::sin(0.5 * k + 1))); }
+
+Frames render(bool shaking) {
+  Frames out;
+  std::mt19937_64 rng(7);
+  std::normal_distribution<double> n01(0, 1);
+  std::uniform_real_distribution<double> u(-1, 1);
+  constexpr int kPad = 8;
+  const int tw = kWidth + 2 * kPad;
+  std::vector<double> texture(static_cast<std::size_t>(tw) * (kHeight + 2 * kPad));
+  for (double& t : texture) t = 2000 + 1000 * u(rng);
+  const lps::codebook::Codebook book;
+  for (int k = 0; k < kFrames; ++k) {
+    const int ox = kPad + (shaking ? shake_x(k) : 0), oy = kPad + (shaking ? shake_y(k) : 0);
+    std::vector<double> e(static_cast<std::size_t>(kWidth) * kHeight);
+    for (int y = 0; y < kHeight; ++y)
+      for (int x = 0; x < kWidth; ++x)
+        e[static_cast<std::size_t>(y) * kWidth + x] =
+            texture[static_cast<std::size_t>(y + oy) * tw + x + ox];
+    {
       for (int b = 0; b < 8; ++b) {
         const std::uint32_t id = static_cast<std::uint32_t>(b * 100);
         const int chip = (k / 2) % book.length_chips();
         if (!((book.word(id) >> chip) & 1u)) continue;
-        const int x = 100 + 160 * b, y = 40 + 4 * b;  // inside the band too
+        const int x = 100 + 160 * b + ox - kPad, y = 40 + 4 * b + oy - kPad;  // in the band too
         e[static_cast<std::size_t>(y) * kWidth + x] += 3000;
         e[static_cast<std::size_t>(y) * kWidth + x + 1] += 1500;
         e[static_cast<std::size_t>(y + 1) * kWidth + x] += 1500;
@@ -62,13 +76,17 @@ const Frames& frames() {
       }
       out.data.push_back(std::move(px));
     }
-    return out;
-  }();
-  return f;
+  }
+  return out;
 }
 
-lps::source::FrameView view(int k, int height) {
-  const auto& d = frames().data[static_cast<std::size_t>(k % kFrames)];
+const Frames& frames(bool shaking = false) {
+  static const Frames still = render(false), shaken = render(true);
+  return shaking ? shaken : still;
+}
+
+lps::source::FrameView view(int k, int height, bool shaking = false) {
+  const auto& d = frames(shaking).data[static_cast<std::size_t>(k % kFrames)];
   lps::source::FrameView v;
   v.pixels = std::span<const std::uint16_t>(d.data(), static_cast<std::size_t>(kWidth) * height);
   v.width = kWidth;
@@ -82,19 +100,23 @@ lps::source::FrameView view(int k, int height) {
   return v;
 }
 
-lps::detect::DifferencerConfig differencer_config() {
+lps::detect::DifferencerConfig differencer_config(bool motion = true) {
   lps::detect::DifferencerConfig c;
   c.noise = {kDnPerE, kReadE * kDnPerE, kBlackDn};
+  c.motion.enabled = motion;
   return c;
 }
 
-void ours(benchmark::State& state, int height) {
-  lps::detect::FrameDifferencer det(kWidth, kHeight, 10, differencer_config());
+// mode: 0 still frames, motion compensation on (the default); 1 still, compensation off (the
+// differencer alone); 2 shaking frames (compensation on, the neighbourhood test engaged).
+void ours(benchmark::State& state, int height, int mode) {
+  lps::detect::FrameDifferencer det(kWidth, kHeight, 10, differencer_config(mode != 1));
+  const bool shaking = mode == 2;
   int k = 0;
-  for (int i = 0; i < 8; ++i) det.process(view(k++, height));  // past the first frame's start-up
+  for (int i = 0; i < 8; ++i) det.process(view(k++, height, shaking));  // past the start-up
   std::size_t regions = 0;
   for (auto _ : state) {
-    regions += det.process(view(k++, height)).size();
+    regions += det.process(view(k++, height, shaking)).size();
     benchmark::DoNotOptimize(regions);
   }
   state.counters["regions/frame"] =
@@ -111,11 +133,13 @@ void ours_with_tracker(benchmark::State& state, int height) {
   int k = 0;
   for (int i = 0; i < 8; ++i) {
     const auto v = view(k++, height);
-    tracker.update(v, det.process(v));
+    const auto regions = det.process(v);
+    tracker.update(v, regions, det.shift());
   }
   for (auto _ : state) {
     const auto v = view(k++, height);
-    benchmark::DoNotOptimize(tracker.update(v, det.process(v)).size());
+    const auto regions = det.process(v);
+    benchmark::DoNotOptimize(tracker.update(v, regions, det.shift()).size());
   }
 }
 
@@ -144,8 +168,14 @@ void opencv_absdiff_cc(benchmark::State& state, int height) {
       static_cast<double>(components) / static_cast<double>(state.iterations());
 }
 
-BENCHMARK_CAPTURE(ours, full, kHeight)
+BENCHMARK_CAPTURE(ours, full, kHeight, 0)
     ->Name("detect_1456x1088/ours")
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(ours, full_no_motion, kHeight, 1)
+    ->Name("detect_1456x1088/ours_without_motion_compensation")
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(ours, full_shaking, kHeight, 2)
+    ->Name("detect_1456x1088/ours_shaking")
     ->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(ours_with_tracker, full, kHeight)
     ->Name("detect_1456x1088/ours_with_tracker")
@@ -153,7 +183,13 @@ BENCHMARK_CAPTURE(ours_with_tracker, full, kHeight)
 BENCHMARK_CAPTURE(opencv_absdiff_cc, full, kHeight)
     ->Name("detect_1456x1088/opencv_absdiff_cc")
     ->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(ours, band, 96)->Name("detect_1456x96/ours")->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(ours, band, 96, 0)->Name("detect_1456x96/ours")->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(ours, band_no_motion, 96, 1)
+    ->Name("detect_1456x96/ours_without_motion_compensation")
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(ours, band_shaking, 96, 2)
+    ->Name("detect_1456x96/ours_shaking")
+    ->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(ours_with_tracker, band, 96)
     ->Name("detect_1456x96/ours_with_tracker")
     ->Unit(benchmark::kMicrosecond);

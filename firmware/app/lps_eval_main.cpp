@@ -125,6 +125,7 @@ constexpr std::string_view kUsage =
     "      --min-sbr X            score beacons with per-pixel SBR >= X (default 0.3)\n"
     "      --window-control       let the window controller set the readout window\n"
     "      --reject-one-frame-events  the detector takes back glint-like one-frame steps\n"
+    "      --no-motion-compensation   the detector does not follow the image's global motion\n"
     "      --verbose N            trace every Nth frame on stderr\n"
     "\n"
     "resection prints one JSON object; lengths in cm unless the key says otherwise.\n"
@@ -265,6 +266,7 @@ int run_detect(const std::vector<std::string>& args) {
                       {"--min-sbr", true},
                       {"--window-control", false},
                       {"--reject-one-frame-events", false},
+                      {"--no-motion-compensation", false},
                       {"--verbose", true}});
   lps::eval::DetectEvalConfig config;
   const auto scenario = opts.get("--scenario");
@@ -274,6 +276,7 @@ int run_detect(const std::vector<std::string>& args) {
   config.min_sbr = opts.number("--min-sbr", config.min_sbr);
   config.window_control = opts.has("--window-control");
   config.reject_one_frame_events = opts.has("--reject-one-frame-events");
+  config.motion_compensation = !opts.has("--no-motion-compensation");
   config.verbose_every = static_cast<int>(opts.unsigned_integer("--verbose", 0));
   std::cout << lps::eval::to_json(lps::eval::run_detect_eval(config)).dump() << '\n';
   return 0;

@@ -101,6 +101,7 @@ DetectEvalResult run_detect_eval(const DetectEvalConfig& config) {
   detect::DifferencerConfig dc;
   dc.noise = {dn_per_e, sensor.read_noise_e * dn_per_e, sensor.black_level_dn};
   dc.reject_one_frame_events = config.reject_one_frame_events;
+  dc.motion.enabled = config.motion_compensation;
   decode::TrackerConfig tc;
   tc.timing.chip_period_ns = scenario.beacons.chip_period_s() * 1e9;
   tc.timing.frames_per_chip = scenario.beacons.frames_per_chip;
@@ -147,7 +148,7 @@ DetectEvalResult run_detect_eval(const DetectEvalConfig& config) {
     }
     const auto t0 = std::chrono::steady_clock::now();
     const auto regions = detector.process(view);
-    const auto obs = tracker.update(view, regions);
+    const auto obs = tracker.update(view, regions, detector.shift());
     pipeline_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (config.window_control) {
       const source::Window w = windows.update(tracker.tracks());
@@ -159,6 +160,16 @@ DetectEvalResult run_detect_eval(const DetectEvalConfig& config) {
           stderr, "frame %lld: window %d,%d %dx%d, %zu regions, %d tracks (%d identified)\n",
           static_cast<long long>(n), view.window.x, view.window.y, view.window.width,
           view.window.height, regions.size(), tracker.stats().tracks, tracker.stats().identified);
+      const detect::DifferencerStats& ds = detector.stats();
+      std::fprintf(stderr,
+                   "  motion %s x %.3f +- %.3f%s y %.3f +- %.3f%s, grid moved %d,%d, "
+                   "neighbourhood test %s, %d candidate blocks, %d large regions dropped\n",
+                   ds.motion.estimated ? "estimated" : "none", ds.motion.x.shift_px,
+                   ds.motion.x.sigma_px, ds.motion.x.valid ? "" : " (unobservable)",
+                   ds.motion.y.shift_px, ds.motion.y.sigma_px,
+                   ds.motion.y.valid ? "" : " (unobservable)", detector.shift().whole_dx_px,
+                   detector.shift().whole_dy_px, ds.neighbourhood_test ? "on" : "off",
+                   ds.candidate_blocks, ds.rejected_large);
       for (const sim::BeaconTruth& bt : camera.truth().beacons) {
         if (!bt.in_view) continue;
         const int px = static_cast<int>(std::lround(bt.pixel.x()));

@@ -28,6 +28,7 @@ struct DetectEvalConfig {
   std::int64_t frames = 0;               // 0: the scenario's own count
   bool window_control = false;           // let the window controller move the readout window
   bool reject_one_frame_events = false;  // detect::DifferencerConfig's glint option
+  bool motion_compensation = true;       // detect::MotionConfig::enabled
   double min_sbr = 0.3;                  // beacons below this per-pixel SBR are not scored
   double match_px = 2.0;                 // an observation this close to the truth is that beacon
   int verbose_every = 0;                 // > 0: a trace of every Nth frame on stderr

@@ -207,7 +207,7 @@ LpsdConfig parse_config(const std::string& yaml_text, const std::string& source,
   if (const YAML::Node d = root["detection"]) {
     r.check_map(d, "detection",
                 {"dn_per_e", "read_noise_e", "black_level_dn", "psf_sigma_px",
-                 "reject_one_frame_events", "window_control"});
+                 "reject_one_frame_events", "image_motion_compensation", "window_control"});
     if (d["dn_per_e"])
       c.detection.dn_per_e = r.number(d["dn_per_e"], "detection.dn_per_e", 1e-4, 100);
     if (d["read_noise_e"])
@@ -220,6 +220,9 @@ LpsdConfig parse_config(const std::string& yaml_text, const std::string& source,
     if (d["reject_one_frame_events"])
       c.detection.reject_one_frame_events =
           r.boolean(d["reject_one_frame_events"], "detection.reject_one_frame_events");
+    if (d["image_motion_compensation"])
+      c.detection.image_motion_compensation =
+          r.boolean(d["image_motion_compensation"], "detection.image_motion_compensation");
     if (d["window_control"])
       c.detection.window_control = r.boolean(d["window_control"], "detection.window_control");
   }

@@ -53,7 +53,8 @@ struct DetectionConfig {
   std::optional<double> dn_per_e, read_noise_e, black_level_dn;
   std::optional<double> psf_sigma_px;
   bool reject_one_frame_events = false;
-  bool window_control = false;  // let the window controller move the readout window
+  bool image_motion_compensation = true;  // follow a shaking camera's image (detect/global_motion)
+  bool window_control = false;            // let the window controller move the readout window
 };
 
 struct BeaconTiming {  // beacond's timing: the chip period the beacons blink at

@@ -251,6 +251,7 @@ Daemon::Daemon(const DaemonOptions& options) : options_(options) {
   }
   if (config_.detection.psf_sigma_px) det.psf_sigma_px = *config_.detection.psf_sigma_px;
   det.reject_one_frame_events = config_.detection.reject_one_frame_events;
+  det.image_motion_compensation = config_.detection.image_motion_compensation;
   realtime_ =
       config_.source.pace == Pacing::kRealtime || config_.source.kind == SourceKind::kLibcamera;
 

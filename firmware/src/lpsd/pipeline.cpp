@@ -20,6 +20,7 @@ detect::DifferencerConfig differencer_config(const DetectionParams& d) {
   detect::DifferencerConfig c;
   c.noise = d.noise;
   c.reject_one_frame_events = d.reject_one_frame_events;
+  c.motion.enabled = d.image_motion_compensation;
   return c;
 }
 
@@ -247,7 +248,7 @@ bool Pipeline::process(const source::FrameView& frame, std::size_t source_index)
   if (epoch_end_ns_ < 0) epoch_end_ns_ = next_boundary(frame.timestamp_ns);
 
   const auto regions = fe.detector->process(frame);
-  const auto observations = fe.tracker->update(frame, regions);
+  const auto observations = fe.tracker->update(frame, regions, fe.detector->shift());
   fe.last = observations;
   for (const decode::Observation& o : observations) {
     ++stats_.observations;

@@ -66,6 +66,7 @@ struct DetectionParams {
   double chip_period_ns = 2e9 / 300.0;
   int frames_per_chip = 2;
   bool reject_one_frame_events = false;
+  bool image_motion_compensation = true;  // detect::MotionConfig::enabled
 };
 
 // What a scenario's simulated camera and beacons imply for detection: the sensor's noise

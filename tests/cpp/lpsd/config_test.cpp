@@ -95,6 +95,18 @@ TEST(LpsdConfig, TheRealtimeSectionIsRead) {
   EXPECT_NE(error_of(d + "realtime:\n  mlock: true\n").find("realtime.mlock"), std::string::npos);
 }
 
+// Image motion compensation is on unless the detection section turns it off, by that name.
+TEST(LpsdConfig, ImageMotionCompensationIsOnByDefaultAndCanBeTurnedOff) {
+  const std::string d = default_text();
+  const std::string dir = std::string(LPS_SOURCE_DIR) + "/firmware/config";
+  EXPECT_TRUE(lps::lpsd::parse_config(d, "lpsd.yaml", dir).detection.image_motion_compensation);
+  const std::string off = d + "detection:\n  image_motion_compensation: false\n";
+  EXPECT_FALSE(lps::lpsd::parse_config(off, "lpsd.yaml", dir).detection.image_motion_compensation);
+  EXPECT_NE(error_of(d + "detection:\n  image_motion_compensation: maybe\n")
+                .find("detection.image_motion_compensation"),
+            std::string::npos);
+}
+
 TEST(LpsdConfig, ARealCameraNeedsItsNoiseModelAndBeaconTiming) {
   std::string d = replace(default_text(), "  kind: synthetic", "  kind: libcamera");
   EXPECT_NE(error_of(d).find("dn_per_e, read_noise_e and black_level_dn are required"),

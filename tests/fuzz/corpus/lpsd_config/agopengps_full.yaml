@@ -33,6 +33,7 @@ filter:
 detection:
   psf_sigma_px: 1.2
   reject_one_frame_events: true
+  image_motion_compensation: false
   window_control: false
 beacons: {camera_fps: 300, frames_per_chip: 4}
 output:
