@@ -50,6 +50,7 @@ class FrameDecoder {
 
   double period_ns() const { return period_ns_; }
   const FrameTiming& timing() const { return timing_; }
+  const ChipDecoder& chips() const { return chips_; }
 
   // frames: ascending timestamps, from the first sample of the window on; samples later than one
   // code period after the first are ignored. Returns nullopt when the window is shorter than a

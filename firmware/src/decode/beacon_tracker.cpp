@@ -13,6 +13,14 @@ constexpr int kHalf = BeaconTracker::kPatch / 2;
 constexpr std::size_t kMaxPairs = 4096;
 constexpr double kShakingPx = 0.3;  // an image shift this large: the camera is shaking
 constexpr int kShakingHoldFrames = 60;
+constexpr float kGlintFactor = 3.0f;  // a level this many times the usual on level: a glint
+// A frame the decoded code puts inside an on chip: on when this significant above the off
+// level, with a fit of this fraction of the usual amplitude, and up to this many times the
+// usual level (scintillation peaks of 4x occur at index 0.4).
+constexpr float kCodeOnSigma = 3.0f;
+constexpr double kCodeOnAmplitudeRatio = 0.1;
+constexpr float kCodeOnGlintFactor = 6.0f;
+constexpr double kCodeEdgeMargin = 0.05;  // chips kept clear of an exposure's ends
 }  // namespace
 
 BeaconTracker::BeaconTracker(const codebook::ChipDecoder& chips, TrackerConfig config)
@@ -87,14 +95,24 @@ bool BeaconTracker::off_level(const Track& t, int n, float* off, float* upper) n
 // On / off by the level's significance above the off level, z = (level - off) / sigma (sigma from
 // the noise model): on when well above noise and not a deep fade of the usual on level, off when
 // within noise. Frames in between (an exposure straddling a transition, a deep fade) are neither.
-bool BeaconTracker::classify(const Track& t, float level, float sigma, bool* on) noexcept {
+bool BeaconTracker::classify(const Track& t, float level, float sigma, CodeState code,
+                             bool* on) noexcept {
   const int n = std::min(t.count, static_cast<int>(frames_.period_ns() / frame_ns_));
   float off = 0, upper = 0;
   if (!off_level(t, n, &off, &upper)) return false;
   const float z = (level - off) / sigma;
   const float z_upper = (upper - off) / sigma;
+  // The decoded code says the beacon is lit for this whole exposure: a deep scintillation fade
+  // that is still clearly above the off level is an on frame (the fraction of the usual level
+  // is there to tell a fade from a straddled chip edge, which the code rules out here), and so is
+  // a scintillation peak of several times the usual level.
+  const float glint_factor = code == CodeState::kOn ? kCodeOnGlintFactor : kGlintFactor;
   // Far brighter than this track's usual on level once that is established: a glint on top.
-  if (t.identified && z_upper > 8.0f && z > 3.0f * z_upper) return false;
+  if (t.identified && z_upper > 8.0f && z > glint_factor * z_upper) return false;
+  if (code == CodeState::kOn && z > kCodeOnSigma) {
+    *on = true;
+    return true;
+  }
   if (z > std::max(4.0f, (t.identified ? 0.2f : 0.4f) * z_upper)) {
     *on = true;
     return true;
@@ -104,6 +122,31 @@ bool BeaconTracker::classify(const Track& t, float level, float sigma, bool* on)
     return true;
   }
   return false;
+}
+
+// What the track's decoded code says of an exposure centred at t_ns: lit throughout, dark
+// throughout, or neither (a chip edge inside it, with a margin for the beacon's clock drift since
+// the decode, or no decode yet).
+BeaconTracker::CodeState BeaconTracker::code_state(const Track& t, std::int64_t t_ns,
+                                                   std::int64_t exposure_ns) const noexcept {
+  if (!t.identified || t.decodes == 0) return CodeState::kUnknown;
+  const codebook::ChipDecoder& chips = frames_.chips();
+  const int n = chips.length_chips();
+  const double chip = frames_.timing().chip_period_ns;
+  const double margin = kCodeEdgeMargin * chip;
+  const double t0 =
+      static_cast<double>(t_ns - t.chip0_t_ns) - 0.5 * static_cast<double>(exposure_ns);
+  const double t1 = t0 + static_cast<double>(exposure_ns);
+  const double c0 = std::floor((t0 - margin) / chip), c1 = std::floor((t1 + margin) / chip);
+  if (c1 - c0 > 1) return CodeState::kUnknown;  // an exposure over a chip or more
+  const codebook::Word word = chips.codebook().word(t.id);
+  auto bit = [&](double c) {
+    const long k = static_cast<long>(c) % n;
+    return ((word >> ((k + n) % n)) & 1u) != 0;
+  };
+  const bool a = bit(c0), b = bit(c1);
+  if (a != b) return CodeState::kUnknown;
+  return a ? CodeState::kOn : CodeState::kOff;
 }
 
 // Moves the sampling centre, keeping the background patch where it overlaps (the rest is unknown,
@@ -181,7 +224,8 @@ void BeaconTracker::sample(Track& t, const source::FrameView& f) noexcept {
   const std::int64_t t_ns = f.row_mid_exposure_ns(ay);
   if (t.count > 0 && t_ns <= t.history[(t.head - 1 + kHistory) % kHistory].t_ns) return;
   bool on = false;
-  const bool classified = classify(t, level, sigma, &on);
+  const CodeState code = code_state(t, t_ns, f.exposure_ns);
+  const bool classified = classify(t, level, sigma, code, &on);
   t.history[t.head] = {t_ns, level};
   t.sigma[static_cast<std::size_t>(t.head)] = sigma;
   t.head = (t.head + 1) % kHistory;
@@ -304,9 +348,12 @@ void BeaconTracker::sample(Track& t, const source::FrameView& f) noexcept {
   const auto r =
       detect::fit_spot(patch, kPatch, t.lit_x - (t.cx - kHalf), t.lit_y - (t.cy - kHalf), var, fit);
   // A fit to noise (the beacon has gone: occluded, or the view jumped) must not be reported.
-  const bool significant = r && r->sigma_x_px < 1.0 && r->sigma_y_px < 1.0 &&
-                           r->amplitude_dn > config_.min_fit_snr * r->sigma_amplitude_dn &&
-                           r->amplitude_dn > config_.min_amplitude_ratio * t.amplitude;
+  const bool significant =
+      r && r->sigma_x_px < 1.0 && r->sigma_y_px < 1.0 &&
+      r->amplitude_dn > config_.min_fit_snr * r->sigma_amplitude_dn &&
+      r->amplitude_dn >
+          (code == CodeState::kOn ? kCodeOnAmplitudeRatio : config_.min_amplitude_ratio) *
+              t.amplitude;
   const double x = r ? t.cx - kHalf + r->x : 0, y = r ? t.cy - kHalf + r->y : 0;
   if (!significant || std::abs(x - t.cx) > kHalf - 0.5 || std::abs(y - t.cy) > kHalf - 0.5) {
     ++stats_.fits_rejected;

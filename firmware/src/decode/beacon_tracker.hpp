@@ -19,17 +19,20 @@
 // track keeps its ID while seen and is re-decoded every period; a re-decode to a different ID
 // drops the track (it is born again and must re-acquire). Frames are classified on / off by the
 // level's significance over the track's off level (its lower quartile; sigma from the noise
-// model); off frames update a per-track background patch (exponential mean, latest frame only
-// when the spot moves, glints excluded), on frames give the centroid: detect::fit_spot on (frame -
-// background), i.e. the modulation amplitude, with its own sigma, reported only when significant.
-// Outputs per frame: identified observations in on frames, fixed capacity.
-// Assumptions: beacons are at least gate_px apart in the image; one track per beacon (a second
-// track that decodes to an ID already held nearby is dropped); own image motion below ~1 px a frame
-// beyond the image's global motion, which the detector estimates (detect::ImageShift, a shift
-// and a rotation): tracks, their lit positions and their background patches move with it (a
-// patch by whole pixels, carrying the rest, so its background stays on the same piece of scene);
-// what the detector missed (an axis without features) the lit tracks' common innovation moves
-// the others by. Allocation: all storage is sized at construction; update() never allocates.
+// model); once a track is identified its decoded code and chip phase say which exposures lie
+// inside an on chip, and there a frame 3 sigma above off, of up to 6 times the usual level, is
+// on (deep scintillation fades and peaks are beacon frames, not ambiguity); off frames update a
+// per-track background patch (exponential mean, latest frame only when the spot moves, glints
+// excluded), on frames give the centroid: detect::fit_spot on (frame - background), i.e. the
+// modulation amplitude, with its own sigma, reported only when significant. Outputs per frame:
+// identified observations in on frames, fixed capacity. Assumptions: beacons are at least gate_px
+// apart in the image; one track per beacon (a second track that decodes to an ID already held
+// nearby is dropped); own image motion below ~1 px a frame beyond the image's global motion, which
+// the detector estimates (detect::ImageShift, a shift and a rotation): tracks, their lit positions
+// and their background patches move with it (a patch by whole pixels, carrying the rest, so its
+// background stays on the same piece of scene); what the detector missed (an axis without features)
+// the lit tracks' common innovation moves the others by. Allocation: all storage is sized at
+// construction; update() never allocates.
 #pragma once
 
 #include <array>
@@ -165,7 +168,9 @@ class BeaconTracker {
   void try_decode(Track& t) noexcept;
   void common_motion() noexcept;
   bool off_level(const Track& t, int n, float* off, float* upper) noexcept;
-  bool classify(const Track& t, float level, float sigma, bool* on) noexcept;
+  enum class CodeState { kUnknown, kOn, kOff };
+  CodeState code_state(const Track& t, std::int64_t t_ns, std::int64_t exposure_ns) const noexcept;
+  bool classify(const Track& t, float level, float sigma, CodeState code, bool* on) noexcept;
 
   codebook::FrameDecoder frames_;
   TrackerConfig config_;

@@ -178,6 +178,47 @@ TEST(BeaconTracker, AShakingCameraStillDecodes) {
   EXPECT_LT(off.right, on.right / 4);  // the comparison: the shaking is what defeats it
 }
 
+// Scintillation (log-normal gain per frame, sigma of ln 0.58: index 0.4 at 200 m) fades a beacon to
+// a fifth of its level and peaks it at four times: once identified, the decoded code says which
+// frames are lit, and those are observed, fades and peaks alike.
+TEST(BeaconTracker, ScintillationFadesAndPeaksOfALitChipAreObserved) {
+  test::SceneConfig c;
+  c.width = 64;
+  c.height = 48;
+  c.background_e = 1500;
+  c.seed = 51;
+  test::BlinkScene scene(c, book());
+  scene.spots.push_back(
+      {.id = 333, .x = 30.4, .y = 22.3, .signal_e = 4000, .scintillation_sigma = 0.58});
+  Pipeline p(c);
+  int lit = 0, seen = 0, wrong = 0, acquired = -1, faded = 0, faded_seen = 0;
+  for (int i = 0; i < 1500; ++i) {
+    const auto obs = p.step(scene.render(static_cast<std::uint64_t>(i)));
+    bool here = false;
+    for (const Observation& o : obs) {
+      if (o.id != 333) {
+        ++wrong;
+        continue;
+      }
+      here = here || std::hypot(o.x - 30.4, o.y - 22.3) < 1.0;
+      if (acquired < 0) acquired = i;
+    }
+    if (acquired < 0 || scene.truth_on()[0] < 0.999) continue;
+    ++lit;
+    seen += here;
+    if (scene.truth_gain()[0] < 0.35) {
+      ++faded;
+      faded_seen += here;
+    }
+  }
+  std::printf("scintillating beacon: %d of %d lit frames observed, %d of %d fades below 0.35\n",
+              seen, lit, faded_seen, faded);
+  EXPECT_EQ(wrong, 0) << "seed 51";
+  ASSERT_GE(acquired, 0) << "seed 51";
+  EXPECT_GE(seen, lit * 98 / 100) << "seed 51";
+  EXPECT_GE(faded_seen, faded * 8 / 10) << "seed 51";
+}
+
 TEST(BeaconTracker, CentroidRmseWithinTheBound) {
   test::SceneConfig c;
   c.width = 64;

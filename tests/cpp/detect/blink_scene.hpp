@@ -30,6 +30,7 @@ struct Spot {
   bool blinking = true;         // false: steady light
   std::int64_t switch_ns = -1;  // from this time on blink switch_id instead
   std::uint32_t switch_id = 0;
+  double scintillation_sigma = 0;  // > 0: a log-normal gain (mean 1) per frame, this sigma of ln
 };
 
 struct Flicker {
@@ -141,6 +142,7 @@ class BlinkScene {
       }
     }
     truth_on_.assign(spots.size(), 0.0);
+    truth_gain_.assign(spots.size(), 1.0);
     for (std::size_t s = 0; s < spots.size(); ++s) {
       const Spot& sp = spots[s];
       const double tb = static_cast<double>(t0_ns) * 1e-9 + sp.clock_offset_s;
@@ -150,6 +152,12 @@ class BlinkScene {
         f = on_fraction(switched ? sp.switch_id : sp.id, tb, tb + c_.exposure_s);
       }
       truth_on_[s] = f;
+      if (sp.scintillation_sigma > 0) {
+        std::normal_distribution<double> g(-0.5 * sp.scintillation_sigma * sp.scintillation_sigma,
+                                           sp.scintillation_sigma);
+        truth_gain_[s] = std::exp(g(rng_));
+        f *= truth_gain_[s];
+      }
       const double x = sp.x + sp.vx * (t_mid - 1.0) + ox, y = sp.y + sp.vy * (t_mid - 1.0) + oy;
       add_gaussian(x, y, sp.sigma_px, sp.signal_e * f);
     }
@@ -197,6 +205,8 @@ class BlinkScene {
 
   // On fraction of each spot in the last rendered frame.
   const std::vector<double>& truth_on() const { return truth_on_; }
+  // Scintillation gain of each spot in the last rendered frame (1 without).
+  const std::vector<double>& truth_gain() const { return truth_gain_; }
   const SceneConfig& config() const { return c_; }
   const std::vector<double>& electrons() const { return electrons_; }
 
@@ -225,6 +235,7 @@ class BlinkScene {
   std::vector<double> electrons_;
   std::vector<double> texture_;
   std::vector<double> truth_on_;
+  std::vector<double> truth_gain_;
 };
 
 // Noise model matching a scene, for the detector and tracker.
