@@ -96,6 +96,24 @@ std::optional<SpotFit> fit_spot(std::span<const float> patch, int size, double x
     cov.topLeftCorner<3, 3>() = info.topLeftCorner<3, 3>().inverse();
   }
   if (!(cov(0, 0) > 0) || !(cov(1, 1) > 0)) return std::nullopt;
+  // How well one spot explains the patch: a glint beside it, or a second light, does not.
+  {
+    axis_terms(size, x, s, &ax);
+    axis_terms(size, y, s, &ay);
+    double chi2 = 0;
+    int n = 0;
+    for (int v = 0; v < size; ++v) {
+      for (int u = 0; u < size; ++u) {
+        const float value = patch[static_cast<std::size_t>(v * size + u)];
+        if (!std::isfinite(value)) continue;
+        const double mu = amp * ax.g[u] * ay.g[v];
+        const double r = value - mu;
+        chi2 += r * r / (var_floor + config.dn_per_e * std::max(0.0, mu));
+        ++n;
+      }
+    }
+    fit.chi2_per_dof = n > np ? chi2 / (n - np) : 0.0;
+  }
   fit.x = x;
   fit.y = y;
   fit.amplitude_dn = amp;

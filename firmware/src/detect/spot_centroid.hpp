@@ -10,7 +10,8 @@
 // plain weighted centroid). The PSF width s is either fixed (the optics' value) or fitted too.
 // Assumptions: one spot in the patch, roughly Gaussian, background already subtracted.
 // Outputs: x, y in the patch's pixel coordinates (centre of its top-left pixel = (0, 0)), the
-// amplitude A (DN summed over the spot), s, and the fit's own standard deviations.
+// amplitude A (DN summed over the spot), s, the fit's own standard deviations, and its chi-square
+// per degree of freedom (about 1 when one spot and the noise model explain the patch).
 #pragma once
 
 #include <optional>
@@ -31,6 +32,7 @@ struct SpotFit {
   double sigma_psf_px = 0;
   double sigma_x_px = 0, sigma_y_px = 0;  // standard deviations of x, y from the fit's information
   double sigma_amplitude_dn = 0;          // and of the amplitude (amplitude / this = the SNR)
+  double chi2_per_dof = 0;                // weighted residual per degree of freedom (~1: one spot)
   int iterations = 0;
 };
 

@@ -1,4 +1,5 @@
-// Tests of lps::detect::fit_spot: noise-free accuracy, and noisy RMSE against the Cramer-Rao bound.
+// Tests of lps::detect::fit_spot: noise-free accuracy, noisy RMSE against the Cramer-Rao bound, and
+// the chi-square that tells one spot from a spot with a glint beside it.
 #include "detect/spot_centroid.hpp"
 
 #include <gtest/gtest.h>
@@ -98,6 +99,48 @@ TEST(SpotFit, NoisyRmseNearTheCramerRaoBound) {
     std::printf("signal %.0f e, background %.0f e: rmse %.4f px, CRLB %.4f px, ratio %.3f\n",
                 c.signal_e, c.background_e, rmse, crlb, rmse / crlb);
   }
+}
+
+// chi2_per_dof: about 1 for one noisy spot; a glint of the spot's brightness 2 px from it (one
+// frame's sparkle on the ground beside a beacon) is far beyond the tracker's limit of 4.
+TEST(SpotFit, ChiSquareTellsOneSpotFromASpotWithAGlint) {
+  const std::uint64_t seed = 23;
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> n01(0, 1);
+  const double g = 0.1, background = 2000, read = 3;
+  const double var = g * g * (background + read * read);
+  SpotFitConfig cfg;
+  cfg.dn_per_e = g;
+  double sum_clean = 0, worst_clean = 0, least_glint = 1e9;
+  const int trials = 200;
+  for (int t = 0; t < trials; ++t) {
+    for (const bool glint : {false, true}) {
+      auto e = spot(3.1, 2.9, 0.48, 8000);
+      if (glint) {
+        const auto extra = spot(5.0, 3.6, 0.6, 8000);
+        for (std::size_t i = 0; i < e.size(); ++i) e[i] += extra[i];
+      }
+      std::vector<float> p(e.size());
+      for (std::size_t i = 0; i < e.size(); ++i) {
+        const double total = e[i] + background;
+        p[i] = static_cast<float>(
+            g * (total + std::sqrt(total) * n01(rng) + read * n01(rng) - background));
+      }
+      const auto f = fit_spot(p, kSize, 3, 3, var, cfg);
+      if (!glint) {
+        ASSERT_TRUE(f) << "seed " << seed;
+        sum_clean += f->chi2_per_dof;
+        worst_clean = std::max(worst_clean, f->chi2_per_dof);
+      } else if (f) {
+        least_glint = std::min(least_glint, f->chi2_per_dof);
+      }
+    }
+  }
+  std::printf("chi2/dof: one spot mean %.2f, largest %.2f; with a glint at least %.1f\n",
+              sum_clean / trials, worst_clean, least_glint);
+  EXPECT_NEAR(sum_clean / trials, 1.0, 0.15) << "seed " << seed;
+  EXPECT_LT(worst_clean, 2.0) << "seed " << seed;
+  EXPECT_GT(least_glint, 4.0) << "seed " << seed;
 }
 
 }  // namespace
