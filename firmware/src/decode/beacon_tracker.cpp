@@ -329,20 +329,31 @@ void BeaconTracker::sample(Track& t, const source::FrameView& f) noexcept {
   const std::uint16_t saturated = static_cast<std::uint16_t>((1u << f.bit_depth) - 1u);
   double bg_sum = 0;
   int bg_n = 0;
+  for (const float b : t.background) {
+    if (std::isnan(b)) continue;
+    bg_sum += b;
+    ++bg_n;
+  }
+  // Pixels the patch moved onto since the last off frame have no background yet (a spot moving
+  // a few pixels through a dark run, the patch re-centred on it): they take the mean of the known
+  // ones (at least a patch row's worth; the ground around a beacon is smooth at this scale), or
+  // the spot under them could not be fitted at all until the next off frame.
+  if (bg_n < kPatch) {
+    ++stats_.no_background;
+    return;
+  }
+  const float bg_fill = static_cast<float>(bg_sum / bg_n);
   for (int py = 0; py < kPatch; ++py) {
     const std::uint16_t* row = f.row(vy - kHalf + py) + (vx - kHalf);
     for (int px = 0; px < kPatch; ++px) {
       const std::size_t i = static_cast<std::size_t>(py * kPatch + px);
+      const float b = std::isnan(t.background[i]) ? bg_fill : t.background[i];
       // Saturated pixels carry no position information: the fit skips them.
       patch[i] = row[px] >= saturated ? std::numeric_limits<float>::quiet_NaN()
-                                      : static_cast<float>(row[px]) - t.background[i];
-      if (!std::isnan(t.background[i])) {
-        bg_sum += t.background[i];
-        ++bg_n;
-      }
+                                      : static_cast<float>(row[px]) - b;
     }
   }
-  const double bg = std::max(0.0, bg_sum / std::max(1, bg_n) - nm.black_level_dn);
+  const double bg = std::max(0.0, bg_sum / bg_n - nm.black_level_dn);
   const double a = t.off_count == 1 ? 1.0 : config_.background_alpha;
   const double var =
       (nm.dn_per_e * bg + nm.read_noise_dn * nm.read_noise_dn + 1.0 / 12.0) * (1.0 + a / (2.0 - a));
@@ -533,8 +544,10 @@ std::span<const Observation> BeaconTracker::update(const source::FrameView& f,
     const detect::Region& r = regions[ri];
     // The lit position ran off the spot (onto a glint, or lost in a long dark run): the region
     // (which lags a moving spot by a few pixels at most) puts it back.
-    // Only once the fits have stopped (a good fit keeps a moving spot's lit position honest).
+    // Only once the fits have stopped (a good fit keeps a moving spot's lit position honest) and
+    // the spot has not been found lit for a while (the aperture search follows it between fits).
     if (t.lit_t_ns != 0 && t.frames_since_fit > 6 &&
+        static_cast<double>(f.timestamp_ns - t.lit_t_ns) > 6 * frame_ns_ &&
         std::hypot(t.lit_x - r.x, t.lit_y - r.y) > 3.5) {
       t.lit_x = r.x;
       t.lit_y = r.y;

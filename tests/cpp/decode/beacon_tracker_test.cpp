@@ -219,6 +219,44 @@ TEST(BeaconTracker, ScintillationFadesAndPeaksOfALitChipAreObserved) {
   EXPECT_GE(faded_seen, faded * 8 / 10) << "seed 51";
 }
 
+// A spot crossing the image at a third of a pixel a frame (a tractor turning at 3 deg/s with a
+// 6 mm lens) moves a few pixels through each dark run of its code: its patch is re-centred onto
+// pixels with no background yet, which take the known pixels' mean, so the lit frames after a
+// dark run are still fitted and the track keeps the spot.
+TEST(BeaconTracker, ASpotMovingAThirdOfAPixelAFrameIsObservedInItsLitFrames) {
+  test::SceneConfig c;
+  c.width = 256;
+  c.height = 64;
+  c.line_time_ns = 15000;
+  c.seed = 61;
+  test::BlinkScene scene(c, book());
+  scene.spots.push_back({.id = 77, .x = 30.2, .y = 31.6, .vx = 100.0, .signal_e = 5000});
+  Pipeline p(c);
+  int lit = 0, seen = 0, wrong = 0, acquired = -1;
+  for (int i = 0; i < 600; ++i) {
+    const auto k = static_cast<std::uint64_t>(i);
+    const double x = 30.2 + 100.0 * (scene.t_mid(k) - 1.0);
+    bool here = false;
+    for (const Observation& o : p.step(scene.render(k))) {
+      if (o.id != 77) {
+        ++wrong;
+        continue;
+      }
+      here = here || std::hypot(o.x - x, o.y - 31.6) < 1.0;
+      if (acquired < 0) acquired = i;
+    }
+    if (acquired < 0 || scene.truth_on()[0] < 0.999) continue;
+    ++lit;
+    seen += here;
+  }
+  std::printf("moving spot: %d of %d lit frames observed, acquired at frame %d\n", seen, lit,
+              acquired);
+  EXPECT_EQ(wrong, 0) << "seed 61";
+  ASSERT_GE(acquired, 0) << "seed 61";
+  EXPECT_LE(acquired, 150) << "seed 61";
+  EXPECT_GE(seen, lit * 97 / 100) << "seed 61";
+}
+
 TEST(BeaconTracker, CentroidRmseWithinTheBound) {
   test::SceneConfig c;
   c.width = 64;
