@@ -21,11 +21,14 @@ import link_budget as lb  # noqa: E402
 
 
 def main() -> int:
-    result = lb.evaluate(lb.load())
+    config = lb.load()
+    result = lb.evaluate(config)
     out: dict = {
         "source": "hardware/beacon/link_budget.py on link_budget.yaml; regenerate with "
         "`.venv/bin/python scripts/link_budget_vectors.py` when the model changes",
         "ranges_m": result["ranges_m"],
+        # Electron counts are for this exposure; a scenario with another scales them.
+        "exposure_s": config["camera"]["exposure_s"],
     }
     for key in ("with_filter", "without_filter"):
         d = result[key]

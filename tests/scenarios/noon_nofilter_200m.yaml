@@ -1,6 +1,8 @@
 # noon_nofilter_200m: one beacon 200 m ahead against sunlit vegetation at noon, without a bandpass filter.
 # The link budget's case (hardware/beacon/link_budget.yaml): 0.5 W 455 nm LED, 4 mm f/2 lens,
-# 3.5 um pixels (0.05 deg), QE 0.5, 200 us exposure at 300 fps. The camera (3 m up) is pitched
+# 3.5 um pixels (0.05 deg), QE 0.5, at 300 fps, but a 50 us exposure: at the link budget's 200 us
+# the unfiltered background fills 94 % of the well and the spot clips (S/B is the same; the
+# electron counts are a quarter). The camera (3 m up) is pitched
 # down so the beacon (2 m up) lies on the optical axis, centred on pixel (728, 544) with
 # vegetation behind it; no scintillation, so truth.peak_sbr is the link budget's S/B.
 name: noon_nofilter_200m
@@ -31,7 +33,7 @@ sensor:
   read_noise_e: 3.0
   bit_depth: 10
   shutter: global
-  exposure_us: 200
+  exposure_us: 50  # see above
   frame_rate_hz: 300
   window: [696, 512, 64, 64]
 scene:

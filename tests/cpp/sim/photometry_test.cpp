@@ -26,7 +26,11 @@ TEST(Photometry, PeakSbrMatchesTheLinkBudget) {
     for (int i = 0; i < 4; ++i) {
       const std::string name = std::string("noon_") + kind + "_" + std::to_string(ranges[i]) + "m";
       SCOPED_TRACE(name);
-      SyntheticCamera cam(load_scenario(test::scenario_path(name)));
+      const Scenario scenario = load_scenario(test::scenario_path(name));
+      // Electrons scale with the exposure (the unfiltered scenarios expose 50 us, not the link
+      // budget's 200 us, so the noon background does not saturate); S/B does not.
+      const double scale = scenario.sensor.exposure_us * 1e-6 / v["exposure_s"].get<double>();
+      SyntheticCamera cam(scenario);
       cam.start();
       test::next_frame(cam);
       const BeaconTruth& b = cam.truth().beacons.at(0);
@@ -40,8 +44,9 @@ TEST(Photometry, PeakSbrMatchesTheLinkBudget) {
       // S/B is a ratio of watts, which without the filter is ~18 % above the electron ratio.
       EXPECT_NEAR(b.peak_sbr / sbr_e, 1.0, 0.05) << "electron S/B " << sbr_e;
       EXPECT_NEAR(b.peak_sbr / sbr_w, 1.0, 0.20) << "power S/B " << sbr_w;
-      EXPECT_NEAR(b.background_e / ref["background_e"].get<double>(), 1.0, 0.05);
-      EXPECT_NEAR(b.signal_e * 0.5 / ref["signal_e_peak_pixel"][i].get<double>(), 1.0, 0.05);
+      EXPECT_NEAR(b.background_e / (scale * ref["background_e"].get<double>()), 1.0, 0.05);
+      EXPECT_NEAR(b.signal_e * 0.5 / (scale * ref["signal_e_peak_pixel"][i].get<double>()), 1.0,
+                  0.05);
     }
   }
 }
