@@ -42,18 +42,20 @@ AxisMotion GlobalMotion::estimate(const std::uint32_t* p, const std::uint32_t* q
     const int x0 = std::max(begin_p, begin_q + s), x1 = std::min(begin_p + n, begin_q + n + s);
     *len = x1 - x0;
     if (*len < std::max(8, n / 2)) return std::numeric_limits<double>::infinity();
-    // Integer sums (a bin is at most 16384 rows x 2^14 DN, so d^2 summed over 16384 bins fits
-    // in 64 bits): exact, and the loop vectorises.
-    std::int64_t sd = 0, sd2 = 0;
+    // A bin is at most 16384 rows x 2^14 DN (2.7e8): d fits 64 bits and so does its sum over
+    // 16384 bins, but not the sum of d^2 (up to 1.2e21), which is a double.
+    std::int64_t sd = 0;
+    double sd2 = 0;
     const std::uint32_t* __restrict pp = p + (x0 - begin_p);
     const std::uint32_t* __restrict qq = q + (x0 - s - begin_q);
     for (int i = 0; i < *len; ++i) {
       const std::int64_t d = static_cast<std::int64_t>(pp[i]) - static_cast<std::int64_t>(qq[i]);
       sd += d;
-      sd2 += d * d;
+      const auto dd = static_cast<double>(d);
+      sd2 += dd * dd;
     }
     const double sum = static_cast<double>(sd);
-    return (static_cast<double>(sd2) - sum * sum / *len) / *len;
+    return (sd2 - sum * sum / *len) / *len;
   };
   const int m = s_hi - s_lo + 1;
   if (m < 3 || m > kMaxCandidates) return out;
