@@ -122,16 +122,7 @@ struct ShakeRun {
 };
 
 ShakeRun run_shaking(bool compensate) {
-  test::SceneConfig c;
-  c.width = 320;
-  c.height = 96;
-  c.background_e = 3000;
-  c.shake_x_px = 3;
-  c.shake_y_px = 4;
-  c.horizon_y = 40.3;
-  c.sky_extra_e = 4000;
-  c.smooth_texture_e = 600;
-  c.seed = 41;
+  const test::SceneConfig c = test::shaken_horizon(41, 600);
   test::BlinkScene scene(c, book());
   scene.spots.push_back({.id = 12, .x = 60.3, .y = 52.6, .signal_e = 8000});
   scene.spots.push_back(

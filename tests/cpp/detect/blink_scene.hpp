@@ -238,6 +238,23 @@ class BlinkScene {
   std::vector<double> truth_gain_;
 };
 
+// A camera shaken by the vehicle over a horizon, the motion-compensation tests' scene: 320 x 96,
+// 3000 e ground with a smooth texture of +-texture_e, 4000 e more sky above row 40.3, and a 12 Hz
+// shake of +-3 px (x) and +-4 px (y): up to ~0.8 px and ~1 px a frame at 300 fps.
+inline SceneConfig shaken_horizon(std::uint64_t seed, double texture_e) {
+  SceneConfig c;
+  c.width = 320;
+  c.height = 96;
+  c.background_e = 3000;
+  c.shake_x_px = 3;
+  c.shake_y_px = 4;
+  c.horizon_y = 40.3;
+  c.sky_extra_e = 4000;
+  c.smooth_texture_e = texture_e;
+  c.seed = seed;
+  return c;
+}
+
 // Noise model matching a scene, for the detector and tracker.
 struct SceneNoise {
   double dn_per_e, read_noise_dn, black_dn;

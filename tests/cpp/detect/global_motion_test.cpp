@@ -19,20 +19,7 @@ const codebook::Codebook& book() {
   return b;
 }
 
-// A 12 Hz shake of +-3 px (x) and +-4 px (y): up to ~0.8 px and ~1 px a frame at 300 fps.
-test::SceneConfig shaking_scene(std::uint64_t seed) {
-  test::SceneConfig c;
-  c.width = 320;
-  c.height = 96;
-  c.background_e = 3000;
-  c.shake_x_px = 3;
-  c.shake_y_px = 4;
-  c.horizon_y = 40.3;
-  c.sky_extra_e = 4000;
-  c.smooth_texture_e = 1500;
-  c.seed = seed;
-  return c;
-}
+test::SceneConfig shaking_scene(std::uint64_t seed) { return test::shaken_horizon(seed, 1500); }
 
 struct Errors {
   int frames = 0, valid_x = 0, valid_y = 0;
