@@ -12,7 +12,7 @@ namespace lps::detect {
 namespace {
 constexpr double kAbsMeanPerSigma = 0.7978845608;  // E|N(0, s)| = s sqrt(2 / pi)
 constexpr double kAbsStdPerSigma = 0.6028102749;   // sd|N(0, s)| = s sqrt(1 - 2 / pi)
-constexpr int kRangeWidenShift = 3;  // the neighbourhood range is widened by a quarter of itself
+constexpr int kRangeWidenShift = 3;  // the neighbourhood range is widened by an eighth of itself
 }  // namespace
 
 FrameDifferencer::FrameDifferencer(int full_width, int full_height, int bit_depth,
@@ -81,19 +81,18 @@ int floor_half(int a) { return a >> 1; }  // arithmetic shift: floor(a / 2)
 int ceil_half(int a) { return -((-a) >> 1); }
 }  // namespace
 
-double FrameDifferencer::modulation_dn(int px, int py) const {
+// The block holding full-sensor pixel (px, py) of the current frame: M or the threshold, DN
+// (0 outside the reference grid).
+double FrameDifferencer::block_dn(const std::vector<std::uint32_t>& v, int px, int py) const {
   const int bx = floor_half(px - offset_x_), by = floor_half(py - offset_y_);
   if (bx < -kMargin || by < -kMargin || bx >= blocks_w_ + kMargin || by >= blocks_h_ + kMargin)
     return 0;
-  return std::ldexp(static_cast<double>(mean_abs_[index(bx, by)]), -kFracBits);
+  return std::ldexp(static_cast<double>(v[index(bx, by)]), -kFracBits);
 }
 
-double FrameDifferencer::threshold_dn(int px, int py) const {
-  const int bx = floor_half(px - offset_x_), by = floor_half(py - offset_y_);
-  if (bx < -kMargin || by < -kMargin || bx >= blocks_w_ + kMargin || by >= blocks_h_ + kMargin)
-    return 0;
-  return std::ldexp(static_cast<double>(threshold_[index(bx, by)]), -kFracBits);
-}
+double FrameDifferencer::modulation_dn(int px, int py) const { return block_dn(mean_abs_, px, py); }
+
+double FrameDifferencer::threshold_dn(int px, int py) const { return block_dn(threshold_, px, py); }
 
 void FrameDifferencer::update_span(const source::FrameView& f, int by, int bx0, int bx1, bool init,
                                    bool refresh) noexcept {

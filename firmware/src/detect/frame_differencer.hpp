@@ -134,6 +134,7 @@ class FrameDifferencer {
   void build_threshold_lut();
   // Block (bx, by) of the stabilised reference grid: storage index, and the view pixel of its
   // top-left corner.
+  double block_dn(const std::vector<std::uint32_t>& v, int px, int py) const;
   std::size_t index(int bx, int by) const {
     return static_cast<std::size_t>(by + kMargin) * stride_ +
            static_cast<std::size_t>(bx + kMargin);

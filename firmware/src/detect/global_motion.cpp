@@ -60,18 +60,17 @@ AxisMotion GlobalMotion::estimate(const std::uint32_t* p, const std::uint32_t* q
   const int m = s_hi - s_lo + 1;
   if (m < 3 || m > kMaxCandidates) return out;
   double c[kMaxCandidates];
+  int len[kMaxCandidates];
   int best = 0;  // index into c
   for (int i = 0; i < m; ++i) {
-    int len = 0;
-    c[i] = cost(s_lo + i, &len);
+    c[i] = cost(s_lo + i, &len[i]);
     if (c[i] < c[best]) best = i;
   }
   // The best shift must be inside the range searched, with finite neighbours.
   if (best == 0 || best == m - 1 || !std::isfinite(c[best - 1]) || !std::isfinite(c[best]) ||
       !std::isfinite(c[best + 1]))
     return out;
-  int best_len = 0;
-  cost(s_lo + best, &best_len);
+  const int best_len = len[best];
   const double a = c[best - 1], b = c[best], d = c[best + 1];
   // A featureless profile's costs are noise about one level, with shallow dips anywhere: the
   // minimum must lie below the typical cost (the median) by kMinDepthSigma standard deviations
