@@ -18,15 +18,15 @@ FrameDecoder::FrameDecoder(const ChipDecoder& chips, FrameTiming timing)
   period_ns_ = timing.chip_period_ns * n_;
 }
 
-std::optional<WindowMatch> FrameDecoder::decode(
-    std::span<const FrameSample> frames) const noexcept {
-  if (frames.empty()) return std::nullopt;
+std::optional<WindowMatch> FrameDecoder::decode(std::span<const FrameSample> frames,
+                                                int max_periods) const noexcept {
+  if (frames.empty() || max_periods < 1 || max_periods > kMaxPeriods) return std::nullopt;
   const std::int64_t t0 = frames.front().t_ns;
   const double chip = timing_.chip_period_ns;
   const double frame = chip / timing_.frames_per_chip;
   std::size_t count = 0;
-  while (count < frames.size() && static_cast<double>(frames[count].t_ns - t0) < period_ns_)
-    ++count;
+  const double span_ns = period_ns_ * max_periods;
+  while (count < frames.size() && static_cast<double>(frames[count].t_ns - t0) < span_ns) ++count;
   if (count > kMaxFrames) return std::nullopt;
   // The window must reach to within two frames of a whole period (one may be dropped).
   if (static_cast<double>(frames[count - 1].t_ns - t0) < period_ns_ - 2.5 * frame)

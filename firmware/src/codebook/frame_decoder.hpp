@@ -11,7 +11,8 @@
 // Dropped frames are harmless: slots are formed from timestamps, not frame counts; a slot left
 // empty reads as an unreliable off chip. A sample whose exposure straddles a boundary still
 // averages to the right side of the threshold when the exposure is at most one frame. Clock drift
-// of +-100 ppm moves boundaries by 0.4 % of a chip over a period and is ignored. Outputs: ChipMatch
+// of +-100 ppm moves boundaries by 0.4 % of a chip over a period (1.4 % over kMaxPeriods) and is
+// ignored. Outputs: ChipMatch
 // plus the estimated start time of code chip 0. Allocation-free: all scratch lives on the stack,
 // bounded by kMaxFrames and kMaxChips.
 #pragma once
@@ -52,10 +53,17 @@ class FrameDecoder {
   const FrameTiming& timing() const { return timing_; }
   const ChipDecoder& chips() const { return chips_; }
 
-  // frames: ascending timestamps, from the first sample of the window on; samples later than one
-  // code period after the first are ignored. Returns nullopt when the window is shorter than a
-  // period, holds more than kMaxFrames samples, has no contrast, or does not decode.
-  std::optional<WindowMatch> decode(std::span<const FrameSample> frames) const noexcept;
+  static constexpr int kMaxPeriods = 4;
+
+  // frames: ascending timestamps, from the first sample of the window on; samples later than
+  // max_periods code periods after the first are ignored. A window of several periods folds onto
+  // one (slots by timestamp modulo the period): each chip is averaged over every period, so noise
+  // and a scintillation fade of one chip in one period weigh less, at the same one word decoded
+  // per window. Returns nullopt when the window is shorter than a period, holds more than
+  // kMaxFrames samples, has no contrast, does not decode, or max_periods is outside
+  // 1..kMaxPeriods.
+  std::optional<WindowMatch> decode(std::span<const FrameSample> frames,
+                                    int max_periods = 1) const noexcept;
 
  private:
   const ChipDecoder& chips_;

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <string>
 
 namespace lps::decode {
 
@@ -18,22 +19,33 @@ constexpr float kGlintFactor = 3.0f;  // a level this many times the usual on le
 // level, with a fit of this fraction of the usual amplitude, and up to this many times the
 // usual level (scintillation peaks of 4x occur at index 0.4).
 constexpr float kCodeOnSigma = 3.0f;
+constexpr float kCodeOffSigma = 2.0f;
 constexpr double kCodeOnAmplitudeRatio = 0.1;
 constexpr float kCodeOnGlintFactor = 6.0f;
 constexpr double kCodeEdgeMargin = 0.05;  // chips kept clear of an exposure's ends
 // A fit one spot explains this badly (a glint beside or on it, a neighbour's light) gives no
 // centroid: over 10^5 glint frames this takes the centroid error from 1.9x to 1.15x the bound.
 constexpr double kMaxFitChi2 = 4.0;
+// The lit position's measurement noise: the 3x3 centroid's bias floor and its largest sigma; a
+// region's coarse centroid; while the camera shakes, the image motion the estimate left (up to
+// a pixel a frame) is noise to the spot's own smooth motion.
+constexpr double kCentroidBiasPx = 0.1;
+constexpr double kMaxCentroidSigmaPx = 1.5;
+constexpr double kRegionSigmaPx = 1.0;
+constexpr double kShakingSigmaPx = 0.3;
 }  // namespace
 
 BeaconTracker::BeaconTracker(const codebook::ChipDecoder& chips, TrackerConfig config)
     : frames_(chips, config.timing), config_(config) {
   if (!(config.gate_px > 0)) throw std::invalid_argument("gate_px must be positive");
   if (config.max_missed_frames < 1) throw std::invalid_argument("max_missed_frames must be >= 1");
+  if (config.decode_periods < 1 || config.decode_periods > codebook::FrameDecoder::kMaxPeriods)
+    throw std::invalid_argument("decode_periods must be 1.." +
+                                std::to_string(codebook::FrameDecoder::kMaxPeriods));
   if (!(config.background_alpha > 0 && config.background_alpha <= 1))
     throw std::invalid_argument("background_alpha must be in (0, 1]");
   frame_ns_ = config.timing.chip_period_ns / config.timing.frames_per_chip;
-  if (frames_.period_ns() / frame_ns_ > kHistory - 8)
+  if (config.decode_periods * frames_.period_ns() / frame_ns_ > kHistory - 8)
     throw std::invalid_argument("code period longer than the tracker's history");
   tracks_.resize(kMaxTracks);
   scratch_.resize(kHistory);
@@ -70,8 +82,7 @@ void BeaconTracker::start_track(const detect::Region& r) {
     t.flips = 0;
     t.last_state = -1;
     t.frames_since_fit = 1000;
-    t.lit_t_ns = 0;
-    t.lit_x = t.lit_y = t.vel_x = t.vel_y = 0;
+    t.lit.clear();
     t.carry_x = t.carry_y = 0;
     t.head = 0;
     t.count = 0;
@@ -112,9 +123,15 @@ bool BeaconTracker::classify(const Track& t, float level, float sigma, CodeState
   const float glint_factor = code == CodeState::kOn ? kCodeOnGlintFactor : kGlintFactor;
   // Far brighter than this track's usual on level once that is established: a glint on top.
   if (t.identified && z_upper > 8.0f && z > glint_factor * z_upper) return false;
-  if (code == CodeState::kOn && z > kCodeOnSigma) {
+  // Where the code is known, it decides which state a frame can be in: a faded on frame is not
+  // an off frame (its light must not enter the background), a bright off frame is a glint.
+  if (code == CodeState::kOn) {
     *on = true;
-    return true;
+    return z > kCodeOnSigma;
+  }
+  if (code == CodeState::kOff) {
+    *on = false;
+    return z < kCodeOffSigma;
   }
   if (z > std::max(4.0f, (t.identified ? 0.2f : 0.4f) * z_upper)) {
     *on = true;
@@ -174,6 +191,10 @@ void BeaconTracker::recentre(Track& t, int cx, int cy) noexcept {
   }
 }
 
+double BeaconTracker::jitter_px() const noexcept {
+  return shaking_frames_ > 0 ? kShakingSigmaPx : 0.0;
+}
+
 void BeaconTracker::sample(Track& t, const source::FrameView& f) noexcept {
   const source::Window& w = f.window;
   {
@@ -183,25 +204,49 @@ void BeaconTracker::sample(Track& t, const source::FrameView& f) noexcept {
   // Aperture photometry where the spot is now: the 3x3 sum minus the local background from the
   // ring of 16 pixels around it, at the best of the 3x3 positions around the prediction (the last
   // lit position moved on by the track's velocity). The detector's regions lag a moving spot (its
-  // running mean spans ~8 frames), so they only seed the prediction.
+  // running mean spans ~8 frames), so they only seed the prediction. Once the track has a
+  // background patch (its off frames) covering the search, the photometry is of the frame minus
+  // that background: a far beacon sits on the horizon, and a ring across the sky / ground edge
+  // leaves a bias that changes by more than a faint spot's level from one position to the next,
+  // so the best of the positions would be the edge, not the spot.
   const std::int64_t t_view_ns = f.row_mid_exposure_ns(std::clamp(t.cy - w.y, 0, f.height - 1));
   double pred_x = t.x, pred_y = t.y;
-  if (t.lit_t_ns != 0) {
-    const double dt = 1e-9 * static_cast<double>(t_view_ns - t.lit_t_ns);
-    pred_x = t.lit_x + t.vel_x * dt;
-    pred_y = t.lit_y + t.vel_y * dt;
+  if (t.lit.started()) {
+    pred_x = t.lit.predict_x(t_view_ns);
+    pred_y = t.lit.predict_y(t_view_ns);
   }
   const int px0 = std::clamp(static_cast<int>(std::lround(pred_x)) - w.x, 3, f.width - 4);
   const int py0 = std::clamp(static_cast<int>(std::lround(pred_y)) - w.y, 3, f.height - 4);
+  const int patch_x = t.cx - w.x - kHalf, patch_y = t.cy - w.y - kHalf;  // view coordinates
+  // The background of view pixel (vx, vy) (inside the patch).
+  auto bg_at = [&](int vx, int vy) {
+    return t.background[static_cast<std::size_t>((vy - patch_y) * kPatch + (vx - patch_x))];
+  };
+  // The 5x5 around view pixel (vx, vy) has a known background.
+  auto covered = [&](int vx, int vy) {
+    if (vx - 2 < patch_x || vy - 2 < patch_y || vx + 2 >= patch_x + kPatch ||
+        vy + 2 >= patch_y + kPatch)
+      return false;
+    for (int dy = -2; dy <= 2; ++dy) {
+      for (int dx = -2; dx <= 2; ++dx) {
+        if (std::isnan(bg_at(vx + dx, vy + dy))) return false;
+      }
+    }
+    return true;
+  };
+  const bool temporal = t.off_count > 0 && shaking_frames_ == 0 && covered(px0, py0);
   float level = -1e30f, ring = 0;
   int ax = px0, ay = py0;
   for (int oy = -1; oy <= 1; ++oy) {
     for (int ox = -1; ox <= 1; ++ox) {
+      const int cx = px0 + ox, cy = py0 + oy;
+      if (temporal && !covered(cx, cy)) continue;
       float in_sum = 0, ring_sum = 0;
       for (int dy = -2; dy <= 2; ++dy) {
-        const std::uint16_t* row = f.row(py0 + oy + dy);
+        const std::uint16_t* row = f.row(cy + dy);
         for (int dx = -2; dx <= 2; ++dx) {
-          const float v = row[px0 + ox + dx];
+          const float v =
+              static_cast<float>(row[cx + dx]) - (temporal ? bg_at(cx + dx, cy + dy) : 0.0f);
           if (std::abs(dx) <= 1 && std::abs(dy) <= 1) {
             in_sum += v;
           } else {
@@ -213,16 +258,28 @@ void BeaconTracker::sample(Track& t, const source::FrameView& f) noexcept {
       if (l > level) {
         level = l;
         ring = ring_sum;
-        ax = px0 + ox;
-        ay = py0 + oy;
+        ax = cx;
+        ay = cy;
       }
     }
   }
-  // Its noise: 9 pixels plus (9/16)^2 x 16 ring pixels of the local background's variance.
+  // Its noise: 9 pixels plus (9/16)^2 x 16 ring pixels of the local background's variance (the
+  // background patch's own noise on top when subtracted: an exponential mean of the off frames).
   const detect::NoiseModel& nm = config_.noise;
-  const double ring_bg = std::max(0.0, ring / 16.0 - nm.black_level_dn);
+  float raw_ring = ring;
+  if (temporal) {
+    raw_ring = 0;
+    for (int dy = -2; dy <= 2; ++dy) {
+      for (int dx = -2; dx <= 2; ++dx) {
+        if (std::abs(dx) == 2 || std::abs(dy) == 2) raw_ring += bg_at(ax + dx, ay + dy);
+      }
+    }
+  }
+  const double ring_bg = std::max(0.0, raw_ring / 16.0 - nm.black_level_dn);
+  const double bg_alpha = t.off_count == 1 ? 1.0 : config_.background_alpha;
+  const double bg_noise = temporal ? 1.0 + bg_alpha / (2.0 - bg_alpha) : 1.0;
   const float sigma = static_cast<float>(
-      std::sqrt((9.0 + 81.0 / 16.0) *
+      std::sqrt((9.0 + 81.0 / 16.0) * bg_noise *
                 (nm.dn_per_e * ring_bg + nm.read_noise_dn * nm.read_noise_dn + 1.0 / 12.0)));
   const std::int64_t t_ns = f.row_mid_exposure_ns(ay);
   if (t.count > 0 && t_ns <= t.history[(t.head - 1 + kHistory) % kHistory].t_ns) return;
@@ -242,17 +299,23 @@ void BeaconTracker::sample(Track& t, const source::FrameView& f) noexcept {
     }
   }
   if (!classified) return;
+  if (on && (code == CodeState::kOn || (!t.identified && t.last_state == 0))) t.self_seen = true;
   if (t.last_state >= 0 && t.last_state != static_cast<int>(on)) ++t.flips;
   t.last_state = static_cast<int>(on);
+  // The motion estimate before this frame's centroid: a spot fit, when there is one, replaces
+  // the centroid as this frame's measurement.
+  SpotMotion prior = t.lit;
+  const float ring_mean = ring / 16.0f;
   if (on) {
-    // The lit position and velocity (from consecutive lit frames at most 20 frames apart).
-    // Sub-pixel: the background-subtracted intensity centroid of the 3x3 aperture.
-    const float ring_mean = ring / 16.0f;
+    // The lit position: the background-subtracted intensity centroid of the 3x3 aperture, with
+    // its noise (6 of the 9 pixels lie a pixel off each axis; plus a floor for the 3x3
+    // centroid's pull towards the pixel centre).
     double sw = 0, sx = 0, sy = 0;
     for (int dy = -1; dy <= 1; ++dy) {
       const std::uint16_t* row = f.row(ay + dy);
       for (int dx = -1; dx <= 1; ++dx) {
-        const double v = std::max(0.0f, static_cast<float>(row[ax + dx]) - ring_mean);
+        const float b = temporal ? bg_at(ax + dx, ay + dy) : 0.0f;
+        const double v = std::max(0.0f, static_cast<float>(row[ax + dx]) - b - ring_mean);
         sw += v;
         sx += v * dx;
         sy += v * dy;
@@ -260,35 +323,27 @@ void BeaconTracker::sample(Track& t, const source::FrameView& f) noexcept {
     }
     const double lx = ax + w.x + (sw > 0 ? sx / sw : 0.0);
     const double ly = ay + w.y + (sw > 0 ? sy / sw : 0.0);
+    const double pixel_var = nm.dn_per_e * (ring_bg + std::max(0.0, sw / 9.0)) +
+                             nm.read_noise_dn * nm.read_noise_dn + 1.0 / 12.0;
+    const double centroid_sigma =
+        sw > 0
+            ? std::min(kMaxCentroidSigmaPx,
+                       std::sqrt(6.0 * pixel_var / (sw * sw) + kCentroidBiasPx * kCentroidBiasPx))
+            : kMaxCentroidSigmaPx;
     // How far the spot was from where this track expected it: beacon-like tracks' misses are
     // the image motion the detector could not see (common_motion).
-    if (t.lit_t_ns != 0 && t.flips >= config_.min_flips && innovation_count_ < kMaxTracks) {
+    if (t.lit.started() && t.flips >= config_.min_flips && innovation_count_ < kMaxTracks) {
       innovation_x_[static_cast<std::size_t>(innovation_count_)] = static_cast<float>(lx - pred_x);
       innovation_y_[static_cast<std::size_t>(innovation_count_++)] =
           static_cast<float>(ly - pred_y);
     }
-    if (t.lit_t_ns != 0) {
-      const double dt = 1e-9 * static_cast<double>(t_ns - t.lit_t_ns);
-      const double max_speed = 3.0 / (1e-9 * frame_ns_);  // px/s: 3 px a frame
-      if (dt > 0 && dt < 10 * frame_ns_ * 1e-9) {
-        // Smoothed longer while the camera shakes: the step between two lit frames then
-        // carries what the image-motion estimate left of the shaking (up to a pixel a frame),
-        // which averages out over a few vibration periods; a spot's own motion (driving) is
-        // steady.
-        const double g = shaking_frames_ > 0 ? 0.03 : 0.1;
-        t.vel_x += g * (std::clamp((lx - t.lit_x) / dt, -max_speed, max_speed) - t.vel_x);
-        t.vel_y += g * (std::clamp((ly - t.lit_y) / dt, -max_speed, max_speed) - t.vel_y);
-      }
-    }
-    t.lit_x = lx;
-    t.lit_y = ly;
-    t.lit_t_ns = t_ns;
+    t.lit.update(lx, ly, centroid_sigma, t_ns, jitter_px());
     t.lit_this_frame = true;
   }
   if (!on) {
     const int vx = t.cx - w.x, vy = t.cy - w.y;
     // A moving spot moves over its background: then only the latest off frame is current.
-    const double speed_px = std::hypot(t.vel_x, t.vel_y) * 1e-9 * frame_ns_;
+    const double speed_px = std::hypot(t.lit.vx(), t.lit.vy()) * 1e-9 * frame_ns_;
     const float a =
         t.off_count == 0 || speed_px > 0.05 ? 1.0f : static_cast<float>(config_.background_alpha);
     const detect::NoiseModel& bn = config_.noise;
@@ -314,8 +369,8 @@ void BeaconTracker::sample(Track& t, const source::FrameView& f) noexcept {
   }
   if (!t.identified) return;
   // Keep the patch on the spot (the fit only follows what lies inside it).
-  if (std::abs(t.lit_x - t.cx) > 1.5 || std::abs(t.lit_y - t.cy) > 1.5) {
-    recentre(t, static_cast<int>(std::lround(t.lit_x)), static_cast<int>(std::lround(t.lit_y)));
+  if (std::abs(t.lit.x() - t.cx) > 1.5 || std::abs(t.lit.y() - t.cy) > 1.5) {
+    recentre(t, static_cast<int>(std::lround(t.lit.x())), static_cast<int>(std::lround(t.lit.y())));
     const int nvx = t.cx - w.x, nvy = t.cy - w.y;
     if (nvx - kHalf < 0 || nvy - kHalf < 0 || nvx + kHalf >= f.width || nvy + kHalf >= f.height)
       return;
@@ -359,8 +414,8 @@ void BeaconTracker::sample(Track& t, const source::FrameView& f) noexcept {
       (nm.dn_per_e * bg + nm.read_noise_dn * nm.read_noise_dn + 1.0 / 12.0) * (1.0 + a / (2.0 - a));
   detect::SpotFitConfig fit = config_.fit;
   fit.dn_per_e = nm.dn_per_e;
-  const auto r =
-      detect::fit_spot(patch, kPatch, t.lit_x - (t.cx - kHalf), t.lit_y - (t.cy - kHalf), var, fit);
+  const auto r = detect::fit_spot(patch, kPatch, t.lit.x() - (t.cx - kHalf),
+                                  t.lit.y() - (t.cy - kHalf), var, fit);
   // A fit to noise (the beacon has gone: occluded, or the view jumped) must not be reported.
   const bool significant =
       r && r->sigma_x_px < 1.0 && r->sigma_y_px < 1.0 &&
@@ -379,8 +434,9 @@ void BeaconTracker::sample(Track& t, const source::FrameView& f) noexcept {
   t.x = x;
   t.y = y;
   t.frames_since_fit = 0;
-  t.lit_x = x;
-  t.lit_y = y;
+  t.self_seen = true;
+  prior.update(x, y, std::max(r->sigma_x_px, r->sigma_y_px), t_ns, jitter_px());
+  t.lit = prior;
   if (observation_count_ < observations_.size()) {
     Observation& o = observations_[observation_count_++];
     o.id = t.id;
@@ -420,9 +476,8 @@ void BeaconTracker::common_motion() noexcept {
   }
   if (agree < 2 || (std::abs(mx) < 0.25f && std::abs(my) < 0.25f)) return;
   for (Track& t : tracks_) {
-    if (!t.active || t.lit_this_frame || t.lit_t_ns == 0) continue;
-    t.lit_x += mx;
-    t.lit_y += my;
+    if (!t.active || t.lit_this_frame || !t.lit.started()) continue;
+    t.lit.move(mx, my);
     t.x += mx;
     t.y += my;
   }
@@ -436,11 +491,14 @@ void BeaconTracker::try_decode(Track& t) noexcept {
   // Before an ID, every other frame: acquisition is a frame later at worst, the cost halves.
   if (!t.identified && (t.age & 1)) return;
   const std::int64_t t_last = t.history[(t.head - 1 + kHistory) % kHistory].t_ns;
-  // Oldest sample inside one period of the newest.
+  // The samples of the last decode_periods periods (the decoder folds them onto one), or as many
+  // as there are; at least one period.
+  const int periods = t.identified ? 1 : config_.decode_periods;
+  const double span = period * periods;
   int n = 0;
   while (n < t.count) {
     const auto& s = t.history[(t.head - 1 - n + 2 * kHistory) % kHistory];
-    if (static_cast<double>(t_last - s.t_ns) >= period - 0.5 * frame_ns_) break;
+    if (static_cast<double>(t_last - s.t_ns) >= span - 0.5 * frame_ns_) break;
     ++n;
   }
   const std::int64_t t_first = t.history[(t.head - n + 2 * kHistory) % kHistory].t_ns;
@@ -459,7 +517,8 @@ void BeaconTracker::try_decode(Track& t) noexcept {
     scratch_[static_cast<std::size_t>(i)] = {h.t_ns, std::tanh(z)};
   }
   ++stats_.decodes;
-  const auto m = frames_.decode(std::span<const codebook::FrameSample>(scratch_.data(), n));
+  const auto m =
+      frames_.decode(std::span<const codebook::FrameSample>(scratch_.data(), n), periods);
   t.samples_since_decode = 0;
   if (!m || m->chip.confidence < config_.min_confidence ||
       m->chip.distance > config_.max_chip_errors) {
@@ -505,8 +564,7 @@ std::span<const Observation> BeaconTracker::update(const source::FrameView& f,
       const double dx = shift.dx_at(t.x, t.y), dy = shift.dy_at(t.x, t.y);
       t.x += dx;
       t.y += dy;
-      t.lit_x += dx;
-      t.lit_y += dy;
+      t.lit.move(dx, dy);
       // The patch (and its background) moves with the scene in whole pixels.
       t.carry_x += dx;
       t.carry_y += dy;
@@ -546,12 +604,10 @@ std::span<const Observation> BeaconTracker::update(const source::FrameView& f,
     // (which lags a moving spot by a few pixels at most) puts it back.
     // Only once the fits have stopped (a good fit keeps a moving spot's lit position honest) and
     // the spot has not been found lit for a while (the aperture search follows it between fits).
-    if (t.lit_t_ns != 0 && t.frames_since_fit > 6 &&
-        static_cast<double>(f.timestamp_ns - t.lit_t_ns) > 6 * frame_ns_ &&
-        std::hypot(t.lit_x - r.x, t.lit_y - r.y) > 3.5) {
-      t.lit_x = r.x;
-      t.lit_y = r.y;
-      t.vel_x = t.vel_y = 0;
+    if (t.lit.started() && t.frames_since_fit > 6 &&
+        static_cast<double>(f.timestamp_ns - t.lit.t_ns()) > 6 * frame_ns_ &&
+        std::hypot(t.lit.x() - r.x, t.lit.y() - r.y) > 3.5) {
+      t.lit.start(r.x, r.y, kRegionSigmaPx, t.lit.t_ns());
     }
     // The region is coarse (2x2 blocks); the fit wins once the track has one.
     if (!t.identified || t.off_count == 0) {
@@ -581,14 +637,17 @@ std::span<const Observation> BeaconTracker::update(const source::FrameView& f,
   for (Track& t : tracks_) t.lit_this_frame = false;
   for (Track& t : tracks_) {
     if (!t.active) continue;
-    if (t.associated) {
-      t.missed = 0;
-    } else if (++t.missed > config_.max_missed_frames) {
+    // A faint beacon's modulation hovers around the detector's threshold, so its regions come and
+    // go; a track that sees the beacon itself is not missing it.
+    t.missed = t.associated ? 0 : t.missed + 1;
+    t.self_seen = false;
+    ++t.frames_since_fit;
+    sample(t, f);
+    if (t.self_seen) t.missed = 0;
+    if (t.missed > config_.max_missed_frames) {
       t.active = false;
       continue;
     }
-    ++t.frames_since_fit;
-    sample(t, f);
     try_decode(t);
     if (!t.active) continue;
     ++t.age;

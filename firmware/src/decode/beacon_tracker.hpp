@@ -2,16 +2,24 @@
 //
 // Method: nearest-neighbour association of the detector's regions to tracks (greedy by distance,
 // gated in pixels); a track coasts through frames without a region (a beacon that does not change
-// for up to 4 chips loses its modulation for a while) and dies after max_missed_frames. Each track
-// samples, every frame it lies in the view, the raw level where the spot is predicted (aperture
-// photometry: 3x3 sum minus the 16-pixel ring's background, the best of 3x3 positions around the
-// last lit position moved on by the track's velocity, so a moving spot keeps its level; the
-// detector's regions lag a moving spot and only seed it), time-stamped at that row's mid-exposure
-// (FrameView::row_mid_exposure_ns: rolling shutter). The samples of the last code period go
-// through codebook::FrameDecoder (the existing decoder; any start phase, dropped frames, drift)
-// after soft-limiting, tanh((level - off) / max(3 sigma, half the usual on level)), so that
-// scintillation's bright frames do not pull the decoder's mid-range threshold above the faded
-// ones. An ID is accepted when the decode's confidence and corrected-chip count pass the
+// for up to 4 chips loses its modulation for a while) and dies after max_missed_frames without a
+// region in which its own samples did not show the beacon either (a significant fit, an on frame
+// where the decoded code is on, or before an ID a change to on): a faint beacon's modulation
+// hovers round the detector's threshold and its regions come and go. Each track samples, every
+// frame it lies in the view, the level where the spot is predicted (aperture photometry: 3x3 sum
+// minus the 16-pixel ring's background, the best of 3x3 positions around the prediction of the
+// track's motion filter, decode/spot_motion.hpp, so a moving spot keeps its level; the detector's
+// regions lag a moving spot and only seed it), time-stamped at that row's mid-exposure
+// (FrameView::row_mid_exposure_ns: rolling shutter). Once the track has a background patch (below)
+// over the search and the camera is not shaking, the photometry is of the frame minus that
+// background: a far beacon sits on the horizon, and a ring across the sky / ground edge leaves a
+// bias that differs between neighbouring positions by more than a faint spot's level. Before an
+// ID, the samples of the last decode_periods code periods go through codebook::FrameDecoder
+// folded onto one period (any start phase, dropped frames, drift; a chip faded by scintillation in
+// one period is averaged with the others); re-decodes of an identified track use one period.
+// Samples are soft-limited first, tanh((level - off) / max(3 sigma, half the usual on level)), so
+// that scintillation's bright frames do not pull the decoder's mid-range threshold above the
+// faded ones. An ID is accepted when the decode's confidence and corrected-chip count pass the
 // thresholds; this is where glints (one frame, no codeword), mains flicker (periodic at 100/120 Hz,
 // not a codeword of weight 18 with runs <= 4) and vibration edges (random contrast) are rejected.
 // Tracks that have not changed state min_flips times after probation_frames (a beacon changes at
@@ -19,20 +27,22 @@
 // track keeps its ID while seen and is re-decoded every period; a re-decode to a different ID
 // drops the track (it is born again and must re-acquire). Frames are classified on / off by the
 // level's significance over the track's off level (its lower quartile; sigma from the noise
-// model); once a track is identified its decoded code and chip phase say which exposures lie
-// inside an on chip, and there a frame 3 sigma above off, of up to 6 times the usual level, is
-// on (deep scintillation fades and peaks are beacon frames, not ambiguity); off frames update a
-// per-track background patch (exponential mean, latest frame only when the spot moves, glints
-// excluded), on frames give the centroid: detect::fit_spot on (frame - background), i.e. the
-// modulation amplitude, with its own sigma, reported only when significant. Outputs per frame:
-// identified observations in on frames, fixed capacity. Assumptions: beacons are at least gate_px
-// apart in the image; one track per beacon (a second track that decodes to an ID already held
-// nearby is dropped); own image motion below ~1 px a frame beyond the image's global motion, which
-// the detector estimates (detect::ImageShift, a shift and a rotation): tracks, their lit positions
-// and their background patches move with it (a patch by whole pixels, carrying the rest, so its
-// background stays on the same piece of scene); what the detector missed (an axis without features)
-// the lit tracks' common innovation moves the others by. Allocation: all storage is sized at
-// construction; update() never allocates.
+// model); once a track is identified its decoded code and chip phase decide the state of the
+// exposures that lie inside a chip: inside an on chip a frame is on when 3 sigma above off, of up
+// to 6 times the usual level (deep scintillation peaks are beacon frames), and otherwise neither
+// (a fade, whose light must not enter the background); inside an off chip it is off when within
+// 2 sigma, otherwise neither (a glint). Off frames update a per-track background patch
+// (exponential mean, latest frame only when the spot moves, glints excluded), on frames give the
+// centroid: detect::fit_spot on (frame - background), i.e. the modulation amplitude, with its own
+// sigma, reported only when significant. Outputs per frame: identified observations in on frames,
+// fixed capacity. Assumptions: beacons are at least gate_px apart in the image; one track per
+// beacon (a second track that decodes to an ID already held nearby is dropped); own image motion
+// below ~1 px a frame beyond the image's global motion, which the detector estimates
+// (detect::ImageShift, a shift and a rotation): tracks, their motion filters and their background
+// patches move with it (a patch by whole pixels, carrying the rest, so its background stays on the
+// same piece of scene); what the detector missed (an axis without features) the lit tracks'
+// common innovation moves the others by. Allocation: all storage is sized at construction;
+// update() never allocates.
 #pragma once
 
 #include <array>
@@ -42,6 +52,7 @@
 
 #include "codebook/chip_decoder.hpp"
 #include "codebook/frame_decoder.hpp"
+#include "decode/spot_motion.hpp"
 #include "detect/frame_differencer.hpp"
 #include "detect/spot_centroid.hpp"
 #include "source/frame.hpp"
@@ -56,6 +67,10 @@ struct TrackerConfig {
   double min_fit_snr = 5.0;           // an on-frame fit's amplitude / its standard deviation
   double min_amplitude_ratio = 0.25;  // and at least this fraction of the track's mean amplitude
   int max_chip_errors = 1;            // corrected chips allowed in an accepted decode
+  // Acquire from the last this many code periods folded onto one (from the first period on): a
+  // far beacon's chips fade with scintillation, and one faded chip in one period is averaged out.
+  // Re-decodes of an identified track use one period, so a changed ID shows within a period.
+  int decode_periods = 2;
   // A beacon changes state at least every 4 chips (runs <= 4); a track that has not changed
   // state min_flips times by this age is a one-off (a glint) and is dropped to free its slot.
   int probation_frames = 50;
@@ -151,8 +166,8 @@ class BeaconTracker {
     int frames_since_fit = 1000;  // frames since the last accepted centroid fit
     int off_count = 0;            // off frames in the background patch since the last re-centre
     double amplitude = 0;         // exponential mean of the fitted amplitude, DN
-    std::int64_t lit_t_ns = 0;    // last frame classified on (0: none yet)
-    double lit_x = 0, lit_y = 0, vel_x = 0, vel_y = 0;  // its position, px, and velocity, px/s
+    // Where the spot is and how it moves, from the frames classified on (not started: none yet).
+    SpotMotion lit;
     double carry_x = 0, carry_y = 0;  // image motion not yet applied to the patch (< 0.5 px)
     std::array<float, kPatch * kPatch> background{};
     std::array<codebook::FrameSample, kHistory> history{};
@@ -160,6 +175,9 @@ class BeaconTracker {
     int head = 0, count = 0;              // ring buffer
     bool associated = false;
     bool lit_this_frame = false;
+    // Its own samples showed the beacon this frame (a significant fit, an on frame where the
+    // decoded code is on, or, before an ID, a change to on): it lives without the detector.
+    bool self_seen = false;
   };
 
   void start_track(const detect::Region& r);
@@ -167,6 +185,7 @@ class BeaconTracker {
   void recentre(Track& t, int cx, int cy) noexcept;
   void try_decode(Track& t) noexcept;
   void common_motion() noexcept;
+  double jitter_px() const noexcept;
   bool off_level(const Track& t, int n, float* off, float* upper) noexcept;
   enum class CodeState { kUnknown, kOn, kOff };
   CodeState code_state(const Track& t, std::int64_t t_ns, std::int64_t exposure_ns) const noexcept;

@@ -77,6 +77,18 @@ nlohmann::json to_json(const DetectEvalResult& r) {
   if (r.centroid_crlb_px) j["centroid_crlb_px"] = *r.centroid_crlb_px;
   if (r.centroid_rmse_px && r.centroid_crlb_px && *r.centroid_crlb_px > 0)
     j["centroid_crlb_ratio"] = *r.centroid_rmse_px / *r.centroid_crlb_px;
+  nlohmann::json eps = nlohmann::json::array();
+  for (const EpisodeResult& e : r.episodes) {
+    nlohmann::json o;
+    o["id"] = e.id;
+    o["scored"] = e.scored;
+    o["acq_s"] = e.acquisition_s ? nlohmann::json(*e.acquisition_s) : nlohmann::json(nullptr);
+    o["beacon_frames"] = e.beacon_frames;
+    if (e.beacon_frames > 0)
+      o["detect_rate"] = static_cast<double>(e.detected) / static_cast<double>(e.beacon_frames);
+    eps.push_back(o);
+  }
+  j["episodes"] = eps;
   j["timeouts"] = r.timeouts;
   j["errors"] = r.errors;
   j["window_changes"] = r.window_changes;
@@ -119,8 +131,10 @@ DetectEvalResult run_detect_eval(const DetectEvalConfig& config) {
   // An episode is one continuous stretch of a beacon in view; a jump of its true pixel (a
   // scenario's "hold" pose change teleports the camera) starts a new one that must re-acquire.
   struct Episode {
+    std::uint32_t id = 0;
     bool scored = false;
     std::int64_t first_view_ns = -1, acquired_ns = -1;
+    std::int64_t beacon_frames = 0, detected = 0;
   };
   struct PerBeacon {
     int episode = -1;
@@ -201,7 +215,7 @@ DetectEvalResult run_detect_eval(const DetectEvalConfig& config) {
                               (bt.pixel - pb.last_pixel).norm() < config.jump_px;
       if (!continuous) {
         pb.episode = static_cast<int>(episodes.size());
-        episodes.push_back({bt.peak_sbr >= config.min_sbr, t_ns, -1});
+        episodes.push_back({bt.id, bt.peak_sbr >= config.min_sbr, t_ns, -1, 0, 0});
       }
       pb.last_sequence = view.sequence;
       pb.last_pixel = bt.pixel;
@@ -262,11 +276,22 @@ DetectEvalResult run_detect_eval(const DetectEvalConfig& config) {
       const Episode& ep = episodes[static_cast<std::size_t>(beacons[bt.id].episode)];
       if (!ep.scored || ep.acquired_ns < 0 || bt.on_fraction < 0.999) continue;
       ++r.beacon_frames;
-      if (seen_correct.count(bt.id)) ++r.detected;
+      ++episodes[static_cast<std::size_t>(beacons[bt.id].episode)].beacon_frames;
+      if (seen_correct.count(bt.id)) {
+        ++r.detected;
+        ++episodes[static_cast<std::size_t>(beacons[bt.id].episode)].detected;
+      }
     }
   }
   camera.stop();
   for (const Episode& ep : episodes) {
+    EpisodeResult& er = r.episodes.emplace_back();
+    er.id = ep.id;
+    er.scored = ep.scored;
+    er.beacon_frames = ep.beacon_frames;
+    er.detected = ep.detected;
+    if (ep.acquired_ns >= 0)
+      er.acquisition_s = 1e-9 * static_cast<double>(ep.acquired_ns - ep.first_view_ns);
     if (!ep.scored) {
       ++r.beacons_below_sbr;
       continue;

@@ -35,6 +35,14 @@ struct DetectEvalConfig {
   double jump_px = 20.0;  // a true pixel jumping this far between frames: a new episode
 };
 
+// One beacon's continuous stretch in view.
+struct EpisodeResult {
+  std::uint32_t id = 0;
+  bool scored = false;                  // SBR >= min_sbr
+  std::optional<double> acquisition_s;  // from coming into view to the correct ID
+  std::int64_t beacon_frames = 0, detected = 0;
+};
+
 struct DetectEvalResult {
   std::string scenario;
   std::int64_t frames = 0;         // frames processed
@@ -56,6 +64,7 @@ struct DetectEvalResult {
   // Why identified tracks' frames gave no observation (sums of decode::TrackerStats).
   std::int64_t on_samples = 0, unclassified = 0, fits_rejected = 0, no_background = 0;
   std::vector<double> acquisition_s;  // per acquired beacon
+  std::vector<EpisodeResult> episodes;
   std::optional<double> centroid_rmse_px, centroid_crlb_px;
   double pipeline_ms_per_frame = 0;  // detector + tracker, wall clock (informative only)
 };

@@ -189,5 +189,54 @@ TEST(FrameDecoder, RandomFlickerFalseDecodeRate) {
   EXPECT_LT(bound, 1e-4);
 }
 
+// Several periods folded onto one: a beacon whose on chips fade deeply at random (scintillation)
+// decodes from two periods far more often than from one, and a window is cut at max_periods.
+TEST(FrameDecoder, FoldingTwoPeriodsAveragesFadedChips) {
+  const auto& f = fx();
+  const int n = f.book.length_chips();
+  const FrameDecoder dec(f.chips, {kChipNs, kFramesPerChip});
+  const double frame_ns = kChipNs / kFramesPerChip;
+  std::mt19937_64 rng(23);
+  std::uniform_real_distribution<float> uniform(0.0f, 1.0f);
+  int one = 0, two = 0;
+  const int trials = 400;
+  for (int k = 0; k < trials; ++k) {
+    const std::uint32_t id = static_cast<std::uint32_t>(k) % f.book.size();
+    const Beacon beacon{f.book.word(id), n, kChipNs};
+    std::vector<FrameSample> s = film(beacon, 1e9 + uniform(rng) * kChipNs, frame_ns,
+                                      2 * n * kFramesPerChip, 100e3, -1, rng, 0.15);
+    // One frame in six fades to a tenth of its level (an on frame reads nearly off).
+    for (FrameSample& x : s) {
+      if (uniform(rng) < 1.0f / 6.0f) x.level *= 0.1f;
+    }
+    const auto a = dec.decode(std::span<const FrameSample>(s.data(), s.size() / 2));
+    const auto b = dec.decode(s, 2);
+    if (a && a->chip.id == id && a->chip.distance <= 1) ++one;
+    if (b && b->chip.id == id && b->chip.distance <= 1) ++two;
+    // Never a different ID.
+    if (b) {
+      EXPECT_EQ(b->chip.id, id);
+    }
+  }
+  std::printf("faded chips: one period %d/%d, two periods folded %d/%d\n", one, trials, two,
+              trials);
+  EXPECT_GT(two, one + trials / 10);
+  EXPECT_GT(two, trials * 4 / 5);
+}
+
+TEST(FrameDecoder, MaxPeriodsOutsideItsRangeDecodesNothing) {
+  const auto& f = fx();
+  const int n = f.book.length_chips();
+  const FrameDecoder dec(f.chips, {kChipNs, kFramesPerChip});
+  std::mt19937_64 rng(3);
+  const Beacon beacon{f.book.word(5), n, kChipNs};
+  const auto s =
+      film(beacon, 1e9, kChipNs / kFramesPerChip, 2 * n * kFramesPerChip, 100e3, -1, rng);
+  ASSERT_TRUE(dec.decode(s, 2));
+  EXPECT_EQ(dec.decode(s, 2)->chip.id, 5u);
+  EXPECT_FALSE(dec.decode(s, 0));
+  EXPECT_FALSE(dec.decode(s, FrameDecoder::kMaxPeriods + 1));
+}
+
 }  // namespace
 }  // namespace lps::codebook

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <set>
 
 #include "blink_scene.hpp"
 #include "codebook/chip_decoder.hpp"
@@ -334,6 +335,44 @@ TEST(BeaconTracker, ClutterGivesNoId) {
         s.edges.push_back({.x = 40.0, .amplitude_px = 0.7, .hz = 13.0, .contrast_e = 4000});
       },
       "vibrating edge", 3000, true);
+}
+
+// A far beacon sits on the horizon, where the sky meets the ground: a faint spot (per-frame SNR
+// about 5 in its aperture) on a strong edge. The photometry subtracts the track's own background
+// (its off frames), so the edge does not pull the aperture off the spot, and the track lives on
+// its own samples while the detector's regions come and go: one track, the right ID, and most of
+// its on frames observed.
+TEST(BeaconTracker, AFaintBeaconOnTheHorizonKeepsOneTrack) {
+  test::SceneConfig c;
+  c.width = 64;
+  c.height = 48;
+  c.seed = 77;
+  c.background_e = 1500;
+  c.horizon_y = 24.0;
+  c.sky_extra_e = 4000;
+  test::BlinkScene scene(c, book());
+  scene.spots.push_back({.id = 612, .x = 31.3, .y = 24.6, .signal_e = 1100});
+  Pipeline p(c);
+  int observations = 0, wrong = 0, first = -1;
+  std::set<std::uint32_t> serials;
+  const int frames = 900;
+  for (int i = 0; i < frames; ++i) {
+    for (const Observation& o : p.step(scene.render(static_cast<std::uint64_t>(i)))) {
+      if (o.id != 612 || std::hypot(o.x - 31.3, o.y - 24.6) > 1.0) {
+        ++wrong;
+        continue;
+      }
+      if (first < 0) first = i;
+      ++observations;
+      serials.insert(o.track);
+    }
+  }
+  EXPECT_EQ(wrong, 0);
+  ASSERT_GE(first, 0) << "never identified";
+  EXPECT_LT(first, 150);  // within 0.5 s
+  EXPECT_EQ(serials.size(), 1u);
+  // About half the frames after acquisition are on frames; most give a centroid.
+  EXPECT_GT(observations, (frames - first) * 2 / 5);
 }
 
 TEST(BeaconTracker, TrackThatChangesIdIsDropped) {
