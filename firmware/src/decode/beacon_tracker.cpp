@@ -33,6 +33,12 @@ constexpr double kCentroidBiasPx = 0.1;
 constexpr double kMaxCentroidSigmaPx = 1.5;
 constexpr double kRegionSigmaPx = 1.0;
 constexpr double kShakingSigmaPx = 0.3;
+// A track has lost its spot after this many frames without a fit (identified: frames its code
+// puts inside an on chip); then a detector region may put it back.
+constexpr int kLostOnFrames = 6;
+constexpr double kLostDistancePx = 2.0;  // and the region is this far off
+constexpr double kKnownPositionSigmaPx = 0.25;
+constexpr int kKnownPositionFrames = 4;
 }  // namespace
 
 BeaconTracker::BeaconTracker(const codebook::ChipDecoder& chips, TrackerConfig config)
@@ -82,6 +88,7 @@ void BeaconTracker::start_track(const detect::Region& r) {
     t.flips = 0;
     t.last_state = -1;
     t.frames_since_fit = 1000;
+    t.code_on_unfit = 0;
     t.lit.clear();
     t.carry_x = t.carry_y = 0;
     t.head = 0;
@@ -237,8 +244,23 @@ void BeaconTracker::sample(Track& t, const source::FrameView& f) noexcept {
   const bool temporal = t.off_count > 0 && shaking_frames_ == 0 && covered(px0, py0);
   float level = -1e30f, ring = 0;
   int ax = px0, ay = py0;
-  for (int oy = -1; oy <= 1; ++oy) {
-    for (int ox = -1; ox <= 1; ++ox) {
+  // Where the decoded code says the beacon is lit, the search reaches 2 px: what the image
+  // motion estimate left of a shaking camera's motion can put the spot beyond 1 px of its
+  // prediction, and a lit beacon is the brightest thing there.
+  // An identified spot whose position is known to a fraction of a pixel on a still camera (and
+  // confirmed by a fit in the last few frames) is measured where it is: the best of several
+  // positions is biased upwards by the noise (by ~1.5 sigma for 9), which costs a faint beacon's
+  // off and on levels their separation.
+  const CodeState code_view = code_state(t, t_view_ns, f.exposure_ns);
+  int reach = 1;
+  if (code_view == CodeState::kOn && px0 >= 4 && py0 >= 4 && px0 + 4 < f.width &&
+      py0 + 4 < f.height)
+    reach = 2;
+  if (t.identified && shaking_frames_ == 0 && t.lit.started() &&
+      t.frames_since_fit <= kKnownPositionFrames && t.lit.position_sigma() < kKnownPositionSigmaPx)
+    reach = 0;
+  for (int oy = -reach; oy <= reach; ++oy) {
+    for (int ox = -reach; ox <= reach; ++ox) {
       const int cx = px0 + ox, cy = py0 + oy;
       if (temporal && !covered(cx, cy)) continue;
       float in_sum = 0, ring_sum = 0;
@@ -285,6 +307,7 @@ void BeaconTracker::sample(Track& t, const source::FrameView& f) noexcept {
   if (t.count > 0 && t_ns <= t.history[(t.head - 1 + kHistory) % kHistory].t_ns) return;
   bool on = false;
   const CodeState code = code_state(t, t_ns, f.exposure_ns);
+  if (code == CodeState::kOn) ++t.code_on_unfit;
   const bool classified = classify(t, level, sigma, code, &on);
   t.history[t.head] = {t_ns, level};
   t.sigma[static_cast<std::size_t>(t.head)] = sigma;
@@ -434,6 +457,7 @@ void BeaconTracker::sample(Track& t, const source::FrameView& f) noexcept {
   t.x = x;
   t.y = y;
   t.frames_since_fit = 0;
+  t.code_on_unfit = 0;
   t.self_seen = true;
   prior.update(x, y, std::max(r->sigma_x_px, r->sigma_y_px), t_ns, jitter_px());
   t.lit = prior;
@@ -604,9 +628,14 @@ std::span<const Observation> BeaconTracker::update(const source::FrameView& f,
     // (which lags a moving spot by a few pixels at most) puts it back.
     // Only once the fits have stopped (a good fit keeps a moving spot's lit position honest) and
     // the spot has not been found lit for a while (the aperture search follows it between fits).
-    if (t.lit.started() && t.frames_since_fit > 6 &&
-        static_cast<double>(f.timestamp_ns - t.lit.t_ns()) > 6 * frame_ns_ &&
-        std::hypot(t.lit.x() - r.x, t.lit.y() - r.y) > 3.5) {
+    // An identified track knows when its beacon is dark (a run of off chips lasts up to 8
+    // frames): only on frames without a fit count, or a glint's region beside a beacon in a dark
+    // run would take the track off its spot.
+    const bool lost = t.identified ? t.code_on_unfit > kLostOnFrames
+                                   : t.frames_since_fit > kLostOnFrames &&
+                                         static_cast<double>(f.timestamp_ns - t.lit.t_ns()) >
+                                             kLostOnFrames * frame_ns_;
+    if (t.lit.started() && lost && std::hypot(t.lit.x() - r.x, t.lit.y() - r.y) > kLostDistancePx) {
       t.lit.start(r.x, r.y, kRegionSigmaPx, t.lit.t_ns());
     }
     // The region is coarse (2x2 blocks); the fit wins once the track has one.
@@ -614,7 +643,7 @@ std::span<const Observation> BeaconTracker::update(const source::FrameView& f,
       t.x = r.x;
       t.y = r.y;
     }
-    if (std::abs(r.x - t.cx) > 2.0 || std::abs(r.y - t.cy) > 2.0) {
+    if ((!t.identified || lost) && (std::abs(r.x - t.cx) > 2.0 || std::abs(r.y - t.cy) > 2.0)) {
       recentre(t, static_cast<int>(std::lround(r.x)), static_cast<int>(std::lround(r.y)));
     }
   }

@@ -164,6 +164,7 @@ class BeaconTracker {
     int flips = 0;                // on <-> off changes of the classified state
     int last_state = -1;          // -1 none yet, 0 off, 1 on
     int frames_since_fit = 1000;  // frames since the last accepted centroid fit
+    int code_on_unfit = 0;        // frames inside a decoded on chip since the last fit
     int off_count = 0;            // off frames in the background patch since the last re-centre
     double amplitude = 0;         // exponential mean of the fitted amplitude, DN
     // Where the spot is and how it moves, from the frames classified on (not started: none yet).

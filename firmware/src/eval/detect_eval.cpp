@@ -41,6 +41,9 @@ double spot_centroid_crlb_px(double signal_e, double psf_sigma_px, double backgr
 }
 
 namespace {
+constexpr double kVisibleSnr = 5.0;      // a beacon-frame the photons let a detector see
+constexpr double kAcquireWithinS = 0.5;  // the correct-ID target
+
 double quantile(const std::vector<double>& sorted, double q) {
   const double pos = q * static_cast<double>(sorted.size() - 1);
   const auto i = static_cast<std::size_t>(std::floor(pos));
@@ -54,11 +57,18 @@ nlohmann::json to_json(const DetectEvalResult& r) {
   j["scenario"] = r.scenario;
   j["frames"] = r.frames;
   j["beacon_frames"] = r.beacon_frames;
-  if (r.beacon_frames > 0)
+  if (r.beacon_frames > 0) {
     j["detect_rate"] = static_cast<double>(r.detected) / static_cast<double>(r.beacon_frames);
+    j["visible_fraction"] =
+        static_cast<double>(r.visible_frames) / static_cast<double>(r.beacon_frames);
+  }
+  if (r.visible_frames > 0)
+    j["detect_rate_visible"] =
+        static_cast<double>(r.visible_detected) / static_cast<double>(r.visible_frames);
   j["beacons_scored"] = r.beacons_scored;
   j["beacons_acquired"] = r.beacons_acquired;
   j["beacons_below_sbr"] = r.beacons_below_sbr;
+  j["beacons_brief"] = r.beacons_brief;
   if (r.beacons_scored > 0)
     j["correct_id_rate"] = static_cast<double>(r.beacons_within_half_s) / r.beacons_scored;
   j["observations"] = r.observations;
@@ -83,6 +93,7 @@ nlohmann::json to_json(const DetectEvalResult& r) {
     o["id"] = e.id;
     o["scored"] = e.scored;
     o["acq_s"] = e.acquisition_s ? nlohmann::json(*e.acquisition_s) : nlohmann::json(nullptr);
+    o["in_view_s"] = e.in_view_s;
     o["beacon_frames"] = e.beacon_frames;
     if (e.beacon_frames > 0)
       o["detect_rate"] = static_cast<double>(e.detected) / static_cast<double>(e.beacon_frames);
@@ -135,6 +146,7 @@ DetectEvalResult run_detect_eval(const DetectEvalConfig& config) {
     bool scored = false;
     std::int64_t first_view_ns = -1, acquired_ns = -1;
     std::int64_t beacon_frames = 0, detected = 0;
+    std::int64_t last_view_ns = -1;
   };
   struct PerBeacon {
     int episode = -1;
@@ -215,8 +227,9 @@ DetectEvalResult run_detect_eval(const DetectEvalConfig& config) {
                               (bt.pixel - pb.last_pixel).norm() < config.jump_px;
       if (!continuous) {
         pb.episode = static_cast<int>(episodes.size());
-        episodes.push_back({bt.id, bt.peak_sbr >= config.min_sbr, t_ns, -1, 0, 0});
+        episodes.push_back({bt.id, bt.peak_sbr >= config.min_sbr, t_ns, -1, 0, 0, t_ns});
       }
+      episodes[static_cast<std::size_t>(pb.episode)].last_view_ns = t_ns;
       pb.last_sequence = view.sequence;
       pb.last_pixel = bt.pixel;
     }
@@ -277,9 +290,20 @@ DetectEvalResult run_detect_eval(const DetectEvalConfig& config) {
       if (!ep.scored || ep.acquired_ns < 0 || bt.on_fraction < 0.999) continue;
       ++r.beacon_frames;
       ++episodes[static_cast<std::size_t>(beacons[bt.id].episode)].beacon_frames;
-      if (seen_correct.count(bt.id)) {
+      const bool seen = seen_correct.count(bt.id) != 0;
+      if (seen) {
         ++r.detected;
         ++episodes[static_cast<std::size_t>(beacons[bt.id].episode)].detected;
+      }
+      // What the photons allow: this frame's spot (with its scintillation) against the noise of
+      // a 3x3 aperture.
+      const double s_e = bt.signal_e * bt.scintillation_gain;
+      const double snr =
+          s_e /
+          std::sqrt(s_e + 9.0 * (bt.background_e + sensor.read_noise_e * sensor.read_noise_e));
+      if (snr >= kVisibleSnr) {
+        ++r.visible_frames;
+        if (seen) ++r.visible_detected;
       }
     }
   }
@@ -292,8 +316,16 @@ DetectEvalResult run_detect_eval(const DetectEvalConfig& config) {
     er.detected = ep.detected;
     if (ep.acquired_ns >= 0)
       er.acquisition_s = 1e-9 * static_cast<double>(ep.acquired_ns - ep.first_view_ns);
+    er.in_view_s = 1e-9 * static_cast<double>(ep.last_view_ns - ep.first_view_ns);
     if (!ep.scored) {
       ++r.beacons_below_sbr;
+      continue;
+    }
+    // In view for less than the 0.5 s the ID target allows (a beacon the shaking moves in and
+    // out of the band's edge), and not identified: not scored.
+    if (!er.acquisition_s && er.in_view_s < kAcquireWithinS) {
+      er.scored = false;
+      ++r.beacons_brief;
       continue;
     }
     ++r.beacons_scored;
@@ -301,7 +333,7 @@ DetectEvalResult run_detect_eval(const DetectEvalConfig& config) {
     ++r.beacons_acquired;
     const double acq = 1e-9 * static_cast<double>(ep.acquired_ns - ep.first_view_ns);
     r.acquisition_s.push_back(acq);
-    if (acq <= 0.5) ++r.beacons_within_half_s;
+    if (acq <= kAcquireWithinS) ++r.beacons_within_half_s;
   }
   std::sort(r.acquisition_s.begin(), r.acquisition_s.end());
   if (centroid_n > 0) {

@@ -38,8 +38,9 @@ struct DetectEvalConfig {
 // One beacon's continuous stretch in view.
 struct EpisodeResult {
   std::uint32_t id = 0;
-  bool scored = false;                  // SBR >= min_sbr
+  bool scored = false;                  // SBR >= min_sbr, and identified or in view >= 0.5 s
   std::optional<double> acquisition_s;  // from coming into view to the correct ID
+  double in_view_s = 0;                 // first to last frame in view
   std::int64_t beacon_frames = 0, detected = 0;
 };
 
@@ -48,11 +49,15 @@ struct DetectEvalResult {
   std::int64_t frames = 0;         // frames processed
   std::int64_t beacon_frames = 0;  // scored beacon-frames after acquisition
   std::int64_t detected = 0;       // of which with a correct observation
+  // Beacon-frames whose spot (signal x this frame's scintillation) has an SNR >= 5 in a 3x3
+  // aperture: what the photons let any detector see; and of those, detected.
+  std::int64_t visible_frames = 0, visible_detected = 0;
   // Per episode (a beacon continuously in view; a teleporting pose starts a new one):
   int beacons_scored = 0;         // episodes with SBR >= min_sbr
   int beacons_acquired = 0;       // of which identified
   int beacons_within_half_s = 0;  // identified within 0.5 s of coming into view
   int beacons_below_sbr = 0;
+  int beacons_brief = 0;  // in view < 0.5 s and never identified (not scored)
   std::int64_t observations = 0;
   std::int64_t correct = 0;
   std::int64_t wrong_ids = 0;   // an ID on another beacon's spot (or of a beacon out of view)

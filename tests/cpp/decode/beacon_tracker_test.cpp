@@ -375,6 +375,41 @@ TEST(BeaconTracker, AFaintBeaconOnTheHorizonKeepsOneTrack) {
   EXPECT_GT(observations, (frames - first) * 2 / 5);
 }
 
+// Leaf glints sparkling round a beacon (two a frame in a 64 x 48 view: one within the track's
+// gate every ~15 frames): a glint's region merged with the beacon's, or beside it while the beacon
+// is in a run of off chips (up to 8 frames), must not take the track off its spot. An identified
+// track counts only the frames its code puts inside an on chip as frames without the beacon.
+TEST(BeaconTracker, GlintsBesideABeaconDoNotTakeItsTrack) {
+  test::SceneConfig c;
+  c.width = 64;
+  c.height = 48;
+  c.seed = 91;
+  c.glint_rate = 2.0;
+  test::BlinkScene scene(c, book());
+  scene.spots.push_back({.id = 77, .x = 30.4, .y = 20.6, .signal_e = 6000});
+  Pipeline p(c);
+  int right = 0, off_spot = 0, first = -1, lit = 0;
+  for (int i = 0; i < 1500; ++i) {
+    bool here = false;
+    for (const Observation& o : p.step(scene.render(static_cast<std::uint64_t>(i)))) {
+      if (o.id != 77 || std::hypot(o.x - 30.4, o.y - 20.6) > 0.5) {
+        ++off_spot;
+        continue;
+      }
+      if (first < 0) first = i;
+      here = true;
+    }
+    if (first < 0 || scene.truth_on()[0] < 0.999) continue;
+    ++lit;
+    right += here;
+  }
+  std::printf("glints round a beacon: %d of %d lit frames observed, %d off the spot\n", right, lit,
+              off_spot);
+  ASSERT_GE(first, 0) << "never identified";
+  EXPECT_LE(off_spot, 2);
+  EXPECT_GT(right, lit * 91 / 100);  // 0.93 (before the on-chip rule 0.89)
+}
+
 TEST(BeaconTracker, TrackThatChangesIdIsDropped) {
   test::SceneConfig c;
   c.width = 64;

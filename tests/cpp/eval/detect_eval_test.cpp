@@ -1,0 +1,59 @@
+// The detection pipeline on the named daylight clutter scenarios, scored against the simulator's
+// truth: regressions in the detector or the tracker show here as lost beacon-frames or IDs.
+// Thresholds sit a little under what was measured (docs/detection.md) so that a real loss fails
+// and the simulator's fixed seeds keep the run deterministic.
+#include "eval/detect_eval.hpp"
+
+#include <gtest/gtest.h>
+
+#include <string>
+
+namespace lps::eval {
+namespace {
+
+DetectEvalResult run(const std::string& name) {
+  DetectEvalConfig c;
+  c.scenario_path = std::string(LPS_SOURCE_DIR) + "/tests/scenarios/" + name + ".yaml";
+  return run_detect_eval(c);
+}
+
+double rate(std::int64_t n, std::int64_t d) {
+  return d > 0 ? static_cast<double>(n) / static_cast<double>(d) : 0.0;
+}
+
+void expect_clean(const DetectEvalResult& r) {
+  EXPECT_EQ(r.wrong_ids, 0);
+  EXPECT_EQ(r.ghost_ids, 0);
+  EXPECT_EQ(r.mislocated, 0);
+  EXPECT_GT(r.beacons_scored, 0);
+  EXPECT_EQ(r.beacons_within_half_s, r.beacons_scored);
+  ASSERT_TRUE(r.centroid_rmse_px && r.centroid_crlb_px);
+  EXPECT_LT(*r.centroid_rmse_px, 1.5 * *r.centroid_crlb_px);
+}
+
+// The camera shakes by up to 9 px at 12 Hz: tracks follow the image motion, and where the motion
+// estimate leaves a spot beyond its prediction, a lit beacon is searched for 2 px round it.
+TEST(DetectEval, VibrationKeepsNearlyEveryBeaconFrame) {
+  const DetectEvalResult r = run("vibration");
+  expect_clean(r);
+  EXPECT_GE(rate(r.detected, r.beacon_frames), 0.98);
+}
+
+// Leaf glints round the beacons: none may take a track off its spot.
+TEST(DetectEval, GlintsKeepNearlyEveryBeaconFrame) {
+  const DetectEvalResult r = run("glints");
+  expect_clean(r);
+  EXPECT_GE(rate(r.detected, r.beacon_frames), 0.97);
+}
+
+// The sky towards a low sun behind the beacons: the faintest beacon (S/B 0.31) fades below what
+// the photons show in a few percent of its frames; of the frames they show, nearly all are kept.
+TEST(DetectEval, LowSunKeepsTheFramesThePhotonsShow) {
+  const DetectEvalResult r = run("low_sun_behind_beacons");
+  expect_clean(r);
+  EXPECT_GE(rate(r.visible_detected, r.visible_frames), 0.98);
+  EXPECT_GE(rate(r.detected, r.beacon_frames), 0.95);
+}
+
+}  // namespace
+}  // namespace lps::eval
