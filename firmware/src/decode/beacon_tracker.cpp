@@ -100,14 +100,20 @@ void BeaconTracker::start_track(const detect::Region& r) {
 }
 
 // The off level of a track: the lower quartile of its levels over (at most) the last period. The
-// code is on 18 of 35 chips, so the lower quartile lies inside the off population whatever the
-// on level does (scintillation fades it by tens of percent from frame to frame).
+// code is on 18 of 35 chips, so over a period the lower quartile lies inside the off population
+// whatever the on level does (scintillation fades it by tens of percent from frame to frame).
+// Over less than a period only the run limit holds (at most 4 chips on, then one off: in n frames
+// at least 2 floor(n / 10) off frames, one of which may straddle an edge), so a young track takes
+// the lower sixteenth: a beacon that starts in a long lit stretch would otherwise read its on
+// level (or a half-lit frame) as off, and its light would enter the background.
 bool BeaconTracker::off_level(const Track& t, int n, float* off, float* upper) noexcept {
   if (n < 12) return false;
   float* v = sort_scratch_.data();
   for (int i = 0; i < n; ++i) v[i] = t.history[(t.head - 1 - i + 2 * kHistory) % kHistory].level;
-  std::nth_element(v, v + n / 4, v + n);
-  *off = v[n / 4];
+  const int period_frames = static_cast<int>(frames_.period_ns() / frame_ns_);
+  const int k = n >= period_frames ? n / 4 : n / 16;
+  std::nth_element(v, v + k, v + n);
+  *off = v[k];
   std::nth_element(v, v + (3 * n) / 4, v + n);
   *upper = v[(3 * n) / 4];
   return true;
@@ -515,39 +521,52 @@ void BeaconTracker::try_decode(Track& t) noexcept {
   // Before an ID, every other frame: acquisition is a frame later at worst, the cost halves.
   if (!t.identified && (t.age & 1)) return;
   const std::int64_t t_last = t.history[(t.head - 1 + kHistory) % kHistory].t_ns;
-  // The samples of the last decode_periods periods (the decoder folds them onto one), or as many
-  // as there are; at least one period.
-  const int periods = t.identified ? 1 : config_.decode_periods;
-  const double span = period * periods;
-  int n = 0;
-  while (n < t.count) {
-    const auto& s = t.history[(t.head - 1 - n + 2 * kHistory) % kHistory];
-    if (static_cast<double>(t_last - s.t_ns) >= span - 0.5 * frame_ns_) break;
-    ++n;
-  }
-  const std::int64_t t_first = t.history[(t.head - n + 2 * kHistory) % kHistory].t_ns;
-  if (static_cast<double>(t_last - t_first) < period - 2.5 * frame_ns_) return;
+  // The newest samples spanning `periods` code periods (or as many as there are).
+  auto newest = [&](int periods) {
+    const double span = period * periods;
+    int n = 0;
+    while (n < t.count) {
+      const auto& s = t.history[(t.head - 1 - n + 2 * kHistory) % kHistory];
+      if (static_cast<double>(t_last - s.t_ns) >= span - 0.5 * frame_ns_) break;
+      ++n;
+    }
+    return n;
+  };
   // Soft-limit the levels through tanh((level - off) / scale), scale half the usual on level
   // (the upper quartile) but at least 3 sigma: an on chip at the usual level and one twice as
   // bright (scintillation, a spot sliding across pixels) both read as on, so the decoder's
   // mid-range threshold is not pulled up by the brightest frames; noise stays small and linear.
-  float off = 0, upper = 0;
-  if (!off_level(t, n, &off, &upper)) return;
-  for (int i = 0; i < n; ++i) {
-    const int k = (t.head - n + i + 2 * kHistory) % kHistory;
-    const codebook::FrameSample& h = t.history[static_cast<std::size_t>(k)];
-    const float scale = std::max(3.0f * t.sigma[static_cast<std::size_t>(k)], 0.5f * (upper - off));
-    const float z = (h.level - off) / scale;
-    scratch_[static_cast<std::size_t>(i)] = {h.t_ns, std::tanh(z)};
-  }
-  ++stats_.decodes;
-  const auto m =
-      frames_.decode(std::span<const codebook::FrameSample>(scratch_.data(), n), periods);
+  auto attempt = [&](int n, int periods) -> std::optional<codebook::WindowMatch> {
+    float off = 0, upper = 0;
+    if (!off_level(t, n, &off, &upper)) return std::nullopt;
+    for (int i = 0; i < n; ++i) {
+      const int k = (t.head - n + i + 2 * kHistory) % kHistory;
+      const codebook::FrameSample& h = t.history[static_cast<std::size_t>(k)];
+      const float scale =
+          std::max(3.0f * t.sigma[static_cast<std::size_t>(k)], 0.5f * (upper - off));
+      scratch_[static_cast<std::size_t>(i)] = {h.t_ns, std::tanh((h.level - off) / scale)};
+    }
+    ++stats_.decodes;
+    auto m = frames_.decode(std::span<const codebook::FrameSample>(scratch_.data(), n), periods);
+    if (!m || m->chip.confidence < config_.min_confidence ||
+        m->chip.distance > config_.max_chip_errors)
+      return std::nullopt;
+    return m;
+  };
+  // The last period first: a new track's first samples (before its position and background
+  // settled) leave it within a period. Before an ID, when that fails, the last decode_periods
+  // periods folded onto one: a chip faded in one period is averaged with the others. (Two words
+  // per attempt at most: twice the per-window false-decode figure.)
+  const int n1 = newest(1);
+  const std::int64_t t_first = t.history[(t.head - n1 + 2 * kHistory) % kHistory].t_ns;
+  if (static_cast<double>(t_last - t_first) < period - 2.5 * frame_ns_) return;
   t.samples_since_decode = 0;
-  if (!m || m->chip.confidence < config_.min_confidence ||
-      m->chip.distance > config_.max_chip_errors) {
-    return;
+  auto m = attempt(n1, 1);
+  if (!m && !t.identified && config_.decode_periods > 1) {
+    const int n = newest(config_.decode_periods);
+    if (n > n1 + period_frames / 2) m = attempt(n, config_.decode_periods);
   }
+  if (!m) return;
   ++stats_.accepted;
   if (t.identified && m->chip.id != t.id) {
     t.active = false;

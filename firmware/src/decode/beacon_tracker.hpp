@@ -13,10 +13,10 @@
 // (FrameView::row_mid_exposure_ns: rolling shutter). Once the track has a background patch (below)
 // over the search and the camera is not shaking, the photometry is of the frame minus that
 // background: a far beacon sits on the horizon, and a ring across the sky / ground edge leaves a
-// bias that differs between neighbouring positions by more than a faint spot's level. Before an
-// ID, the samples of the last decode_periods code periods go through codebook::FrameDecoder
-// folded onto one period (any start phase, dropped frames, drift; a chip faded by scintillation in
-// one period is averaged with the others); re-decodes of an identified track use one period.
+// bias that differs between neighbouring positions by more than a faint spot's level. The
+// samples of the last code period go through codebook::FrameDecoder (any start phase, dropped
+// frames, drift); before an ID, when they do not decode, those of the last decode_periods periods
+// folded onto one (a chip faded by scintillation in one period is averaged with the others).
 // Samples are soft-limited first, tanh((level - off) / max(3 sigma, half the usual on level)), so
 // that scintillation's bright frames do not pull the decoder's mid-range threshold above the
 // faded ones. An ID is accepted when the decode's confidence and corrected-chip count pass the
@@ -61,15 +61,18 @@ namespace lps::decode {
 
 struct TrackerConfig {
   codebook::FrameTiming timing;
-  double gate_px = 6.0;               // association gate
-  int max_missed_frames = 14;         // coast through a 4-chip run at 2 frames a chip, plus margin
-  float min_confidence = 0.45f;       // FrameDecoder soft agreement needed to accept an ID
+  double gate_px = 6.0;        // association gate
+  int max_missed_frames = 14;  // coast through a 4-chip run at 2 frames a chip, plus margin
+  // FrameDecoder soft agreement needed to accept an ID: random flicker decodes in 3.5e-5 of
+  // windows, 2.7e-5 of them at >= 0.40 (8.5e-6 at >= 0.45, which rejects far beacons at 0.43).
+  float min_confidence = 0.40f;
   double min_fit_snr = 5.0;           // an on-frame fit's amplitude / its standard deviation
   double min_amplitude_ratio = 0.25;  // and at least this fraction of the track's mean amplitude
   int max_chip_errors = 1;            // corrected chips allowed in an accepted decode
-  // Acquire from the last this many code periods folded onto one (from the first period on): a
-  // far beacon's chips fade with scintillation, and one faded chip in one period is averaged out.
-  // Re-decodes of an identified track use one period, so a changed ID shows within a period.
+  // Before an ID, when the last period does not decode, the last this many periods folded onto
+  // one: a far beacon's chips fade with scintillation, and one faded chip in one period is
+  // averaged out. Re-decodes of an identified track use one period, so a changed ID shows within
+  // a period.
   int decode_periods = 2;
   // A beacon changes state at least every 4 chips (runs <= 4); a track that has not changed
   // state min_flips times by this age is a one-off (a glint) and is dropped to free its slot.

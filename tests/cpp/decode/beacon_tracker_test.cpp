@@ -94,6 +94,40 @@ TEST(BeaconTracker, DecodesTheRightIdFromEveryStartPhase) {
   EXPECT_LE(worst_frames, 150);
 }
 
+// A track born inside a long lit stretch (runs of up to 4 chips on) has more on samples than off
+// ones for a while: its off level must still come from the off frames, or its first background
+// takes in the beacon's light and the first period does not decode. Every start chip of the
+// code, a bright beacon: identified within a period and a few frames.
+TEST(BeaconTracker, EveryStartChipDecodesWithinAPeriod) {
+  test::SceneConfig c;
+  c.width = 64;
+  c.height = 48;
+  c.background_e = 2000;
+  int worst = 0;
+  const int n = book().length_chips();
+  for (int chip = 0; chip < n; ++chip) {
+    c.seed = 300 + static_cast<std::uint64_t>(chip);
+    test::BlinkScene scene(c, book());
+    scene.spots.push_back({.id = 5,
+                           .x = 30.6,
+                           .y = 22.4,
+                           .signal_e = 8000,
+                           .clock_offset_s = (chip + 0.3) * scene.chip_s() - 1.0});
+    Pipeline p(c);
+    int first = -1;
+    for (int i = 0; i < 200 && first < 0; ++i) {
+      for (const Observation& o : p.step(scene.render(static_cast<std::uint64_t>(i)))) {
+        EXPECT_EQ(o.id, 5u) << "start chip " << chip;
+        if (first < 0) first = i;
+      }
+    }
+    ASSERT_GE(first, 0) << "start chip " << chip;
+    worst = std::max(worst, first);
+  }
+  std::printf("every start chip: worst %d frames to the first identified observation\n", worst);
+  EXPECT_LE(worst, 80);  // a period is 70 frames
+}
+
 TEST(BeaconTracker, RollingShutterAndSlowMotionStillDecode) {
   test::SceneConfig c;
   c.width = 96;

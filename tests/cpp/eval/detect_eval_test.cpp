@@ -55,5 +55,21 @@ TEST(DetectEval, LowSunKeepsTheFramesThePhotonsShow) {
   EXPECT_GE(rate(r.detected, r.beacon_frames), 0.95);
 }
 
+// Noon at 25-200 m with the bandpass filter and 25-100 m without (50 us exposure): every
+// beacon-frame, and the ID within a code period and a few frames (0.25 s; a period is 0.233 s).
+// A young track's off level comes from its off frames even when it is born in a long lit run.
+TEST(DetectEval, NoonBeaconsAreIdentifiedWithinAPeriod) {
+  for (const char* name :
+       {"noon_filter_25m", "noon_filter_50m", "noon_filter_100m", "noon_filter_200m",
+        "noon_nofilter_25m", "noon_nofilter_50m", "noon_nofilter_100m"}) {
+    SCOPED_TRACE(name);
+    const DetectEvalResult r = run(name);
+    expect_clean(r);
+    EXPECT_EQ(r.detected, r.beacon_frames);
+    ASSERT_FALSE(r.acquisition_s.empty());
+    EXPECT_LE(r.acquisition_s.back(), 0.25);
+  }
+}
+
 }  // namespace
 }  // namespace lps::eval
