@@ -39,6 +39,7 @@ constexpr int kLostOnFrames = 6;
 constexpr double kLostDistancePx = 2.0;  // and the region is this far off
 constexpr double kKnownPositionSigmaPx = 0.25;
 constexpr int kKnownPositionFrames = 4;
+constexpr double kSlowSpotPxPerFrame = 0.05;  // and moves less than this
 }  // namespace
 
 BeaconTracker::BeaconTracker(const codebook::ChipDecoder& chips, TrackerConfig config)
@@ -263,7 +264,9 @@ void BeaconTracker::sample(Track& t, const source::FrameView& f) noexcept {
       py0 + 4 < f.height)
     reach = 2;
   if (t.identified && shaking_frames_ == 0 && t.lit.started() &&
-      t.frames_since_fit <= kKnownPositionFrames && t.lit.position_sigma() < kKnownPositionSigmaPx)
+      t.frames_since_fit <= kKnownPositionFrames &&
+      t.lit.position_sigma() < kKnownPositionSigmaPx &&
+      std::hypot(t.lit.vx(), t.lit.vy()) * 1e-9 * frame_ns_ < kSlowSpotPxPerFrame)
     reach = 0;
   for (int oy = -reach; oy <= reach; ++oy) {
     for (int ox = -reach; ox <= reach; ++ox) {
@@ -373,8 +376,9 @@ void BeaconTracker::sample(Track& t, const source::FrameView& f) noexcept {
     const int vx = t.cx - w.x, vy = t.cy - w.y;
     // A moving spot moves over its background: then only the latest off frame is current.
     const double speed_px = std::hypot(t.lit.vx(), t.lit.vy()) * 1e-9 * frame_ns_;
-    const float a =
-        t.off_count == 0 || speed_px > 0.05 ? 1.0f : static_cast<float>(config_.background_alpha);
+    const float a = t.off_count == 0 || speed_px > kSlowSpotPxPerFrame
+                        ? 1.0f
+                        : static_cast<float>(config_.background_alpha);
     const detect::NoiseModel& bn = config_.noise;
     for (int py = 0; py < kPatch; ++py) {
       const std::uint16_t* row = f.row(vy - kHalf + py) + (vx - kHalf);
