@@ -26,6 +26,9 @@ constexpr double kCodeEdgeMargin = 0.05;  // chips kept clear of an exposure's e
 // A fit one spot explains this badly (a glint beside or on it, a neighbour's light) gives no
 // centroid: over 10^5 glint frames this takes the centroid error from 1.9x to 1.15x the bound.
 constexpr double kMaxFitChi2 = 4.0;
+// A glint beside the spot: this many sigma above the fit, at most this many pixels.
+constexpr double kOutlierSigma = 5.0;
+constexpr int kMaxOutliers = 6;
 // The lit position's measurement noise: the 3x3 centroid's bias floor and its largest sigma; a
 // region's coarse centroid; while the camera shakes, the image motion the estimate left (up to
 // a pixel a frame) is noise to the spot's own smooth motion.
@@ -209,6 +212,46 @@ double BeaconTracker::jitter_px() const noexcept {
   return shaking_frames_ > 0 ? kShakingSigmaPx : 0.0;
 }
 
+namespace {
+// Pixels of a fitted patch far above the fitted spot (> kOutlierSigma) and at least 2 px from
+// its centre (Chebyshev) become non-finite, so the next fit skips them. True when 1 to
+// kMaxOutliers pixels went (more is not one glint beside one spot).
+bool mask_outliers(std::array<float, BeaconTracker::kPatch * BeaconTracker::kPatch>& patch,
+                   const detect::SpotFit& f, double background_var, double dn_per_e) noexcept {
+  constexpr int n = BeaconTracker::kPatch;
+  const double s = std::max(f.sigma_psf_px, 0.1) * std::sqrt(2.0);
+  auto g = [s](int u, double c) {
+    return 0.5 * (std::erf((u + 0.5 - c) / s) - std::erf((u - 0.5 - c) / s));
+  };
+  std::array<double, n> gx{}, gy{};
+  for (int i = 0; i < n; ++i) {
+    gx[static_cast<std::size_t>(i)] = g(i, f.x);
+    gy[static_cast<std::size_t>(i)] = g(i, f.y);
+  }
+  int masked = 0;
+  std::array<int, n * n> which{};
+  for (int v = 0; v < n; ++v) {
+    for (int u = 0; u < n; ++u) {
+      const float p = patch[static_cast<std::size_t>(v * n + u)];
+      if (!std::isfinite(p)) continue;
+      if (std::max(std::abs(u - f.x), std::abs(v - f.y)) < 2.0) continue;
+      const double m =
+          f.amplitude_dn * gx[static_cast<std::size_t>(u)] * gy[static_cast<std::size_t>(v)];
+      const double e = p - m;
+      const double var = background_var + dn_per_e * std::max(m, 0.0);
+      if (e > 0 && e * e > kOutlierSigma * kOutlierSigma * var) {
+        if (masked == kMaxOutliers) return false;
+        which[static_cast<std::size_t>(masked++)] = v * n + u;
+      }
+    }
+  }
+  for (int k = 0; k < masked; ++k)
+    patch[static_cast<std::size_t>(which[static_cast<std::size_t>(k)])] =
+        std::numeric_limits<float>::quiet_NaN();
+  return masked > 0;
+}
+}  // namespace
+
 void BeaconTracker::sample(Track& t, const source::FrameView& f) noexcept {
   const source::Window& w = f.window;
   {
@@ -237,10 +280,14 @@ void BeaconTracker::sample(Track& t, const source::FrameView& f) noexcept {
     return t.background[static_cast<std::size_t>((vy - patch_y) * kPatch + (vx - patch_x))];
   };
   // The 5x5 around view pixel (vx, vy) has a known background.
+  // (Usually the whole patch is known: then only the bounds are checked.)
+  const bool complete =
+      std::none_of(t.background.begin(), t.background.end(), [](float b) { return std::isnan(b); });
   auto covered = [&](int vx, int vy) {
     if (vx - 2 < patch_x || vy - 2 < patch_y || vx + 2 >= patch_x + kPatch ||
         vy + 2 >= patch_y + kPatch)
       return false;
+    if (complete) return true;
     for (int dy = -2; dy <= 2; ++dy) {
       for (int dx = -2; dx <= 2; ++dx) {
         if (std::isnan(bg_at(vx + dx, vy + dy))) return false;
@@ -447,8 +494,12 @@ void BeaconTracker::sample(Track& t, const source::FrameView& f) noexcept {
       (nm.dn_per_e * bg + nm.read_noise_dn * nm.read_noise_dn + 1.0 / 12.0) * (1.0 + a / (2.0 - a));
   detect::SpotFitConfig fit = config_.fit;
   fit.dn_per_e = nm.dn_per_e;
-  const auto r = detect::fit_spot(patch, kPatch, t.lit.x() - (t.cx - kHalf),
-                                  t.lit.y() - (t.cy - kHalf), var, fit);
+  auto r = detect::fit_spot(patch, kPatch, t.lit.x() - (t.cx - kHalf), t.lit.y() - (t.cy - kHalf),
+                            var, fit);
+  // One spot explains the patch badly: a glint (or a neighbour's light) beside the beacon shows
+  // as a few pixels far above the fitted spot, away from its core. Without them, fit again.
+  if (r && r->chi2_per_dof >= kMaxFitChi2 && mask_outliers(patch, *r, var, nm.dn_per_e))
+    r = detect::fit_spot(patch, kPatch, r->x, r->y, var, fit);
   // A fit to noise (the beacon has gone: occluded, or the view jumped) must not be reported.
   const bool significant =
       r && r->sigma_x_px < 1.0 && r->sigma_y_px < 1.0 &&

@@ -34,10 +34,12 @@
 // 2 sigma, otherwise neither (a glint). Off frames update a per-track background patch
 // (exponential mean, latest frame only when the spot moves, glints excluded), on frames give the
 // centroid: detect::fit_spot on (frame - background), i.e. the modulation amplitude, with its own
-// sigma, reported only when significant. Outputs per frame: identified observations in on frames,
-// fixed capacity. Assumptions: beacons are at least gate_px apart in the image; one track per
-// beacon (a second track that decodes to an ID already held nearby is dropped); own image motion
-// below ~1 px a frame beyond the image's global motion, which the detector estimates
+// sigma, reported only when significant and when one spot explains the patch (chi-square per
+// degree of freedom <= 4, after a second fit without up to 6 pixels far above the first that lie
+// 2 px or more from the spot: a glint beside it). Outputs per frame: identified observations in on
+// frames, fixed capacity. Assumptions: beacons are at least gate_px apart in the image; one track
+// per beacon (a second track that decodes to an ID already held nearby is dropped); own image
+// motion below ~1 px a frame beyond the image's global motion, which the detector estimates
 // (detect::ImageShift, a shift and a rotation): tracks, their motion filters and their background
 // patches move with it (a patch by whole pixels, carrying the rest, so its background stays on the
 // same piece of scene); what the detector missed (an axis without features) the lit tracks'

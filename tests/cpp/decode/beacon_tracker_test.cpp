@@ -411,8 +411,9 @@ TEST(BeaconTracker, AFaintBeaconOnTheHorizonKeepsOneTrack) {
 
 // Leaf glints sparkling round a beacon (two a frame in a 64 x 48 view: one within the track's
 // gate every ~15 frames): a glint's region merged with the beacon's, or beside it while the beacon
-// is in a run of off chips (up to 8 frames), must not take the track off its spot. An identified
-// track counts only the frames its code puts inside an on chip as frames without the beacon.
+// is in a run of off chips (up to 8 frames), must not take the track off its spot (an identified
+// track counts only the frames its code puts inside an on chip as frames without the beacon),
+// and a glint in the fit's patch beside the spot is left out of the fit, not the frame.
 TEST(BeaconTracker, GlintsBesideABeaconDoNotTakeItsTrack) {
   test::SceneConfig c;
   c.width = 64;
@@ -441,7 +442,9 @@ TEST(BeaconTracker, GlintsBesideABeaconDoNotTakeItsTrack) {
               off_spot);
   ASSERT_GE(first, 0) << "never identified";
   EXPECT_LE(off_spot, 2);
-  EXPECT_GT(right, lit * 91 / 100);  // 0.93 (before the on-chip rule 0.89)
+  // 0.957; 0.93 without masking a glint beside the spot out of its fit, 0.89 without the
+  // on-chip rule as well.
+  EXPECT_GT(right, lit * 94 / 100);
 }
 
 TEST(BeaconTracker, TrackThatChangesIdIsDropped) {

@@ -36,14 +36,15 @@ void expect_clean(const DetectEvalResult& r) {
 TEST(DetectEval, VibrationKeepsNearlyEveryBeaconFrame) {
   const DetectEvalResult r = run("vibration");
   expect_clean(r);
-  EXPECT_GE(rate(r.detected, r.beacon_frames), 0.98);
+  EXPECT_GE(rate(r.detected, r.beacon_frames), 0.99);
 }
 
-// Leaf glints round the beacons: none may take a track off its spot.
+// Leaf glints round the beacons: none may take a track off its spot, and one beside a spot is
+// left out of its fit (0.991; 0.984 without).
 TEST(DetectEval, GlintsKeepNearlyEveryBeaconFrame) {
   const DetectEvalResult r = run("glints");
   expect_clean(r);
-  EXPECT_GE(rate(r.detected, r.beacon_frames), 0.97);
+  EXPECT_GE(rate(r.detected, r.beacon_frames), 0.985);
 }
 
 // The sky towards a low sun behind the beacons: the faintest beacon (S/B 0.31) fades below what
