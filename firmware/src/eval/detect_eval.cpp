@@ -74,6 +74,7 @@ nlohmann::json to_json(const DetectEvalResult& r) {
   j["observations"] = r.observations;
   j["wrong_ids"] = r.wrong_ids;
   j["mislocated"] = r.mislocated;
+  j["outliers_5sigma"] = r.outliers_5sigma;
   j["ghost_ids"] = r.ghost_ids;
   j["decodes"] = r.decodes;
   if (r.decodes > 0)
@@ -265,6 +266,10 @@ DetectEvalResult run_detect_eval(const DetectEvalConfig& config) {
       }
       ++r.correct;
       seen_correct[o.id] = true;
+      // The reported sigma's honesty: an error beyond 5 of its sigmas (on either axis; the
+      // resection's chi-square sees it as an outlier).
+      if (o.sigma_px > 0 && std::max(std::abs(dx), std::abs(dy)) > 5.0 * o.sigma_px)
+        ++r.outliers_5sigma;
       const PerBeacon& pb = beacons[o.id];
       if (pb.episode < 0) continue;
       Episode& ep = episodes[static_cast<std::size_t>(pb.episode)];

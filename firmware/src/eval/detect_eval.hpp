@@ -60,8 +60,9 @@ struct DetectEvalResult {
   int beacons_brief = 0;  // in view < 0.5 s and never identified (not scored)
   std::int64_t observations = 0;
   std::int64_t correct = 0;
-  std::int64_t wrong_ids = 0;   // an ID on another beacon's spot (or of a beacon out of view)
-  std::int64_t mislocated = 0;  // the right ID more than match_px from its beacon, near none
+  std::int64_t wrong_ids = 0;        // an ID on another beacon's spot (or of a beacon out of view)
+  std::int64_t mislocated = 0;       // the right ID more than match_px from its beacon, near none
+  std::int64_t outliers_5sigma = 0;  // correct observations more than 5 of their sigmas off
   std::int64_t ghost_ids = 0;
   std::int64_t decodes = 0;  // accepted decodes (initial and re-decodes)
   std::int64_t timeouts = 0, errors = 0;

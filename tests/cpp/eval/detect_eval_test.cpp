@@ -25,6 +25,8 @@ void expect_clean(const DetectEvalResult& r) {
   EXPECT_EQ(r.wrong_ids, 0);
   EXPECT_EQ(r.ghost_ids, 0);
   EXPECT_EQ(r.mislocated, 0);
+  // The reported sigmas are honest: an observation 5 of them off is rare.
+  EXPECT_LE(r.outliers_5sigma * 1000, r.correct);
   EXPECT_GT(r.beacons_scored, 0);
   EXPECT_EQ(r.beacons_within_half_s, r.beacons_scored);
   ASSERT_TRUE(r.centroid_rmse_px && r.centroid_crlb_px);
