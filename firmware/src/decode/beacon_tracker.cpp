@@ -259,8 +259,8 @@ void BeaconTracker::sample(Track& t, const source::FrameView& f) noexcept {
     if (vx - kHalf < 0 || vy - kHalf < 0 || vx + kHalf >= f.width || vy + kHalf >= f.height) return;
   }
   // Aperture photometry where the spot is now: the 3x3 sum minus the local background from the
-  // ring of 16 pixels around it, at the best of the 3x3 positions around the prediction (the last
-  // lit position moved on by the track's velocity). The detector's regions lag a moving spot (its
+  // ring of 16 pixels around it, at the best of the positions around the prediction of the
+  // track's motion filter (below: 1 to 25 of them). The detector's regions lag a moving spot (its
   // running mean spans ~8 frames), so they only seed the prediction. Once the track has a
   // background patch (its off frames) covering the search, the photometry is of the frame minus
   // that background: a far beacon sits on the horizon, and a ring across the sky / ground edge
