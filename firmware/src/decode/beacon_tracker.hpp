@@ -65,8 +65,8 @@ struct TrackerConfig {
   codebook::FrameTiming timing;
   double gate_px = 6.0;        // association gate
   int max_missed_frames = 14;  // coast through a 4-chip run at 2 frames a chip, plus margin
-  // FrameDecoder soft agreement needed to accept an ID: random flicker decodes in 3.5e-5 of
-  // windows, 2.7e-5 of them at >= 0.40 (8.5e-6 at >= 0.45, which rejects far beacons at 0.43).
+  // FrameDecoder soft agreement needed to accept an ID: random flicker decodes in ~3.5e-5 of
+  // windows, ~3e-5 at >= 0.40 (docs/blink_code.md; 0.45 rejected far beacons decoded at 0.43).
   float min_confidence = 0.40f;
   double min_fit_snr = 5.0;           // an on-frame fit's amplitude / its standard deviation
   double min_amplitude_ratio = 0.25;  // and at least this fraction of the track's mean amplitude

@@ -170,20 +170,26 @@ TEST(FrameDecoder, RandomFlickerFalseDecodeRate) {
   std::uniform_real_distribution<float> uniform(0.0f, 1.0f);
   std::vector<FrameSample> window(n * kFramesPerChip);
   const long trials = 600'000;
-  long hits = 0;
+  long hits = 0, confident = 0;
   for (long t = 0; t < trials; ++t) {
     const double t0 = 1e9 + uniform(rng) * kChipNs;
     for (std::size_t i = 0; i < window.size(); ++i)
       window[i] = {
           static_cast<std::int64_t>(t0 + static_cast<double>(i) * kChipNs / kFramesPerChip),
           uniform(rng)};
-    if (dec.decode(window)) ++hits;
+    if (const auto m = dec.decode(window)) {
+      ++hits;
+      // The tracker's acceptance (decode::TrackerConfig::min_confidence).
+      if (m->chip.confidence >= 0.40f) ++confident;
+    }
   }
   const double bound = false_decode_probability(f.book.params(), 1);
   const double measured = static_cast<double>(hits) / trials;
   std::printf(
-      "frame-level random flicker: %ld/%ld windows decoded = %.3g, computed %.3g (seed %u)\n", hits,
-      trials, measured, bound, seed);
+      "frame-level random flicker: %ld/%ld windows decoded = %.3g (%ld at confidence >= 0.40), "
+      "computed %.3g (seed %u)\n",
+      hits, trials, measured, confident, bound, seed);
+  EXPECT_LT(static_cast<double>(confident) / trials, 1e-4);
   const double expected = bound * trials;
   EXPECT_NEAR(static_cast<double>(hits), expected, 5 * std::sqrt(expected)) << "seed " << seed;
   EXPECT_LT(bound, 1e-4);
