@@ -95,8 +95,11 @@ TEST(SerialLink, NobodyReadingNeverBlocksAndALateClientSeesFreshEpochs) {
   const std::string fresh = "$GNGGA,fresh*00\r\n";
   ASSERT_EQ(l.write_all(fresh, 50'000'000), WriteStatus::kOk);
   const std::string got = read_for(c, 1 << 20, 200);
-  // Bounded: what the tty layer holds (its 4 KiB line buffer and the flip buffer), not 60 kB.
-  EXPECT_LE(got.size(), 8192u + fresh.size()) << "stale output was not discarded";
+  // Bounded: what the tty layer holds, not the 60 kB written. That is its 4 KiB line buffer and
+  // what sits in the flip buffer, which the kernel hands to the line discipline from a work
+  // queue: FIONREAD does not count it, so on a loaded machine more of it survives the flush
+  // (13.5 kB seen in a CI run, 4-8 KiB when idle).
+  EXPECT_LE(got.size(), 32768u + fresh.size()) << "stale output was not discarded";
   EXPECT_EQ(got.substr(got.size() - fresh.size()), fresh);
   ::close(c);
 }
