@@ -190,11 +190,52 @@ void PoseFilter::initialize(const PoseMeasurement& m) {
   const double sw2 = config_.init_rate_sigma_rps * config_.init_rate_sigma_rps;
   s.covariance.block<3, 3>(kV, kV) = Mat3::Identity() * sv2;
   s.covariance.block<3, 3>(kOmega, kOmega) = Mat3::Identity() * sw2;
+  if (m.has_motion) {
+    const Mat6 cm = 0.5 * (m.motion_covariance + m.motion_covariance.transpose());
+    s.velocity_world_mps = m.velocity_world_mps;
+    s.angular_rate_body_rps = m.angular_rate_body_rps;
+    s.covariance.block<3, 3>(kV, kV) = cm.block<3, 3>(0, 0);
+    s.covariance.block<3, 3>(kV, kOmega) = cm.block<3, 3>(0, 3);
+    s.covariance.block<3, 3>(kOmega, kV) = cm.block<3, 3>(3, 0);
+    s.covariance.block<3, 3>(kOmega, kOmega) = cm.block<3, 3>(3, 3);
+  }
   state_ = s;
   initialized_ = true;
   last_fix_t_ns_ = m.t_ns;
   consecutive_rejections_ = 0;
   last_nis_ = 0;
+}
+
+void PoseFilter::fuse_motion(const PoseMeasurement& m, FilterState* s) const noexcept {
+  // A second, sequential update on [velocity, omega] (taken as independent of the pose's noise:
+  // lpsd's rates are the slopes of lines whose values at the fix's time are the pose's bearings,
+  // nearly uncorrelated about their mean time). Gated on its own; a gated motion is left out.
+  Vec6 y;
+  y.head<3>() = m.velocity_world_mps - s->velocity_world_mps;
+  y.tail<3>() = m.angular_rate_body_rps - s->angular_rate_body_rps;
+  Mat6x12 h = Mat6x12::Zero();
+  h.block<3, 3>(0, kV).setIdentity();
+  h.block<3, 3>(3, kOmega).setIdentity();
+  const Mat6 noise = 0.5 * (m.motion_covariance + m.motion_covariance.transpose());
+  const Mat12x6 pht = s->covariance * h.transpose();
+  const Eigen::LLT<Mat6> s_llt(h * pht + noise);
+  if (s_llt.info() != Eigen::Success) return;
+  if (!(y.dot(s_llt.solve(y)) <= gate_threshold_)) return;
+  const Mat12x6 k = s_llt.solve(pht.transpose()).transpose();
+  const Vec12 dx = k * y;
+  const Mat12 ikh = Mat12::Identity() - k * h;
+  const Mat12 p = ikh * s->covariance * ikh.transpose() + k * noise * k.transpose();
+  s->pose.position_m += dx.segment<3>(kP);
+  s->velocity_world_mps += dx.segment<3>(kV);
+  const Vec3 dtheta = dx.segment<3>(kTheta);
+  s->pose.R_world_body =
+      Eigen::Quaterniond(s->pose.R_world_body * so3_exp(dtheta)).normalized().toRotationMatrix();
+  s->angular_rate_body_rps += dx.segment<3>(kOmega);
+  Mat12 q = p;
+  const Mat3 g = so3_right_jacobian(dtheta);
+  q.middleRows<3>(kTheta) = g * q.middleRows<3>(kTheta);
+  q.middleCols<3>(kTheta) = q.middleCols<3>(kTheta) * g.transpose();
+  s->covariance = 0.5 * (q + q.transpose());
 }
 
 UpdateResult PoseFilter::update(const PoseMeasurement& m) noexcept {
@@ -205,6 +246,12 @@ UpdateResult PoseFilter::update(const PoseMeasurement& m) noexcept {
   const Mat6 noise = 0.5 * (m.covariance + m.covariance.transpose());
   const Eigen::LLT<Mat6> noise_llt(noise);
   if (noise_llt.info() != Eigen::Success) return UpdateResult::kInvalid;
+  if (m.has_motion) {
+    const Mat6 motion_noise = 0.5 * (m.motion_covariance + m.motion_covariance.transpose());
+    if (!m.velocity_world_mps.allFinite() || !m.angular_rate_body_rps.allFinite() ||
+        !motion_noise.allFinite() || Eigen::LLT<Mat6>(motion_noise).info() != Eigen::Success)
+      return UpdateResult::kInvalid;
+  }
 
   if (!initialized_) {
     initialize(m);
@@ -218,7 +265,7 @@ UpdateResult PoseFilter::update(const PoseMeasurement& m) noexcept {
     // next epochs uses it (zero would bias every fix along track by v x half an epoch).
     const Vec3 v = state_.velocity_world_mps, w = state_.angular_rate_body_rps;
     initialize(m);
-    if (config_.keep_motion_on_reinit) {
+    if (config_.keep_motion_on_reinit && !m.has_motion) {
       state_.velocity_world_mps = v;
       state_.angular_rate_body_rps = w;
     }
@@ -262,6 +309,7 @@ UpdateResult PoseFilter::update(const PoseMeasurement& m) noexcept {
   p.middleRows<3>(kTheta) = g * p.middleRows<3>(kTheta);
   p.middleCols<3>(kTheta) = p.middleCols<3>(kTheta) * g.transpose();
   s.covariance = 0.5 * (p + p.transpose());
+  if (m.has_motion) fuse_motion(m, &s);
   s.t_ns = m.t_ns;
   s.age_s = 0;
   s.coasting = false;

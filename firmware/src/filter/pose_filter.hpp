@@ -58,6 +58,13 @@ struct PoseMeasurement {
   std::int64_t t_ns = 0;  // CLOCK_MONOTONIC (the frame's sensor timestamp)
   resect::Pose pose;
   resect::Mat6 covariance = resect::Mat6::Identity();  // [position world, dtheta body]
+  // Optional: the motion measured with the fix (lpsd: from the bearings' rates within the epoch).
+  // A (re-)initialising fix takes it in place of the init priors; a running filter fuses it after
+  // the pose (its own gate; a motion that fails it is left out, the pose kept).
+  bool has_motion = false;
+  resect::Vec3 velocity_world_mps = resect::Vec3::Zero();
+  resect::Vec3 angular_rate_body_rps = resect::Vec3::Zero();
+  resect::Mat6 motion_covariance = resect::Mat6::Identity();  // [velocity world, omega body]
 };
 
 enum class UpdateResult : std::uint8_t {
@@ -112,6 +119,7 @@ class PoseFilter {
 
  private:
   void initialize(const PoseMeasurement& m);
+  void fuse_motion(const PoseMeasurement& m, FilterState* s) const noexcept;
 
   FilterConfig config_;
   double gate_threshold_ = 0;

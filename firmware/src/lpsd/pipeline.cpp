@@ -67,6 +67,8 @@ Pipeline::Pipeline(const map::BeaconMap& map, const camera::Rig& rig,
       book_(detection.code),
       chips_(book_, 1),
       filter_(config_.filter) {
+  for (std::size_t dof = 1; dof < motion_chi2_limit_.size(); ++dof)
+    motion_chi2_limit_[dof] = resect::chi2_quantile_upper(static_cast<int>(dof), 1e-3);
   if (config_.camera_indices.empty() || config_.camera_indices.size() != sensors.size())
     throw std::invalid_argument("pipeline: " + std::to_string(sensors.size()) + " sources but " +
                                 std::to_string(config_.camera_indices.size()) +
@@ -301,6 +303,53 @@ std::int64_t Pipeline::next_boundary(std::int64_t sensor_ns) noexcept {
   return k * p - utc_offset_ns_;
 }
 
+bool Pipeline::cold_motion(const resect::Estimate& fix, filter::PoseMeasurement* m) const noexcept {
+  // Each bearing's rate in the body frame: the beacon's point q + o from the body origin moves
+  // as d(q + o)/dt = -omega x (q + o) - R^T v, so B du/dt = (B [(q + o) / r]x) omega - (B R^T / r)
+  // v (r = |q|, the range from the camera); weighted least squares over (v, omega).
+  const resect::Mat3& R = fix.pose.R_world_body;
+  Eigen::Matrix<double, 6, 6> N = Eigen::Matrix<double, 6, 6>::Zero();
+  Eigen::Matrix<double, 6, 1> h = Eigen::Matrix<double, 6, 1>::Zero();
+  std::array<Eigen::Matrix<double, 2, 6>, resect::kMaxBeacons> A;
+  std::array<const BearingRate*, resect::kMaxBeacons> used{};
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < rate_count_; ++i) {
+    const BearingRate& br = rates_[i];
+    if (std::find(fix.used.begin(), fix.used.end(), br.id) == fix.used.end()) continue;
+    const map::MapBeacon* mb = map_->find(br.id);
+    if (!mb) continue;
+    const resect::Vec3 from_body = R.transpose() * (mb->position_m - fix.pose.position_m);
+    const double r = std::max(1.0, (from_body - br.origin).norm());
+    const resect::Mat23 B = resect::tangent_basis(br.mean);
+    Eigen::Matrix<double, 2, 6>& a = A[n];
+    a.leftCols<3>() = -B * R.transpose() / r;
+    a.rightCols<3>() = B * skew(from_body / r);
+    N += a.transpose() * br.info * a;
+    h += a.transpose() * br.info * br.rate;
+    used[n++] = &br;
+  }
+  if (n < 4) return false;
+  const Eigen::LDLT<Eigen::Matrix<double, 6, 6>> ldlt(N);
+  if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 0)) return false;
+  const Eigen::Matrix<double, 6, 1> x = ldlt.solve(h);
+  double chi2 = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const resect::Vec2 res = used[i]->rate - A[i] * x;
+    chi2 += res.dot(used[i]->info * res);
+  }
+  const std::size_t dof = 2 * n - 6;
+  if (!(chi2 <= motion_chi2_limit_[dof])) return false;
+  m->velocity_world_mps = x.head<3>();
+  m->angular_rate_body_rps = x.tail<3>();
+  m->motion_covariance = ldlt.solve(Eigen::Matrix<double, 6, 6>::Identity());
+  // What the line leaves out (the motion's change over the epoch, the tracker's smoothing).
+  m->motion_covariance.diagonal().head<3>().array() +=
+      config_.cold_start_velocity_floor_mps * config_.cold_start_velocity_floor_mps;
+  m->motion_covariance.diagonal().tail<3>().array() +=
+      config_.cold_start_rate_floor_rps * config_.cold_start_rate_floor_rps;
+  return m->motion_covariance.allFinite();
+}
+
 void Pipeline::close_epoch(const source::FrameView& frame) noexcept {
   EpochResult& e = epoch_;
   e = EpochResult{};
@@ -365,6 +414,11 @@ void Pipeline::close_epoch(const source::FrameView& frame) noexcept {
     double sum_dt = 0;  // of the bearings' times about t_fix, s
     resect::Mat2 info = resect::Mat2::Zero();
     resect::Vec2 info_delta = resect::Vec2::Zero();
+    // Cold start (motion unknown): the bearing as a line in time about t_fix, e = a + b dt, in the
+    // mean's tangent coordinates; normal equations over (a, b).
+    Eigen::Matrix4d H = Eigen::Matrix4d::Zero();
+    Eigen::Vector4d g = Eigen::Vector4d::Zero();
+    double sum_w = 0, sum_w_dt = 0, sum_w_dt2 = 0;  // weights trace(I): the time spread
     int n = 0;
   };
   std::array<Acc, resect::kMaxBeacons> acc{};
@@ -372,9 +426,12 @@ void Pipeline::close_epoch(const source::FrameView& frame) noexcept {
   int n_acc = 0;
   // Pass 1: compensate each record (in place) and find its accumulator.
   std::size_t comp_count = 0;
+  const bool cold = config_.motion_compensation && !motion_known;
   for (std::size_t i = 0; i < record_count_; ++i) {
     const Record& raw = records_[i];
     if (raw.epoch != this_epoch && has_new_[static_cast<std::size_t>(raw.beacon)]) continue;
+    // Without the motion a carried bearing cannot be brought to t_fix: left out.
+    if (cold && raw.epoch != this_epoch) continue;
     Record& r = comp_[comp_count++];
     r = raw;
     const double dt = 1e-9 * static_cast<double>(r.t_ns - t_fix_ns);
@@ -421,9 +478,25 @@ void Pipeline::close_epoch(const source::FrameView& frame) noexcept {
     const resect::Mat2 M = B * resect::tangent_basis(r.bearing).transpose();  // e_mean = M e
     const resect::Mat2 S = r.sqrt_info * M.transpose();  // sqrt info in the mean's basis
     const resect::Mat2 I = S.transpose() * S;
+    const resect::Vec2 y = B * (r.bearing - mean);
     a.info += I;
-    a.info_delta += I * (B * (r.bearing - mean));
+    a.info_delta += I * y;
+    if (cold) {
+      const double dt = 1e-9 * static_cast<double>(r.t_ns - t_fix_ns);
+      a.H.topLeftCorner<2, 2>() += I;
+      a.H.topRightCorner<2, 2>() += dt * I;
+      a.H.bottomLeftCorner<2, 2>() += dt * I;
+      a.H.bottomRightCorner<2, 2>() += dt * dt * I;
+      a.g.head<2>() += I * y;
+      a.g.tail<2>() += dt * (I * y);
+      const double w = I.trace();
+      a.sum_w += w;
+      a.sum_w_dt += w * dt;
+      a.sum_w_dt2 += w * dt * dt;
+    }
   }
+  int fitted = 0;  // cold start: beacons whose bearings were fitted as lines in time
+  rate_count_ = 0;
   for (int k = 0; k < n_acc; ++k) {
     const Acc& a = acc[static_cast<std::size_t>(k)];
     const map::MapBeacon& mb =
@@ -433,7 +506,45 @@ void Pipeline::close_epoch(const source::FrameView& frame) noexcept {
     resect::Mat2 info = a.info;
     const Eigen::LDLT<resect::Mat2> ldlt(info);
     if (ldlt.info() != Eigen::Success || !(info.determinant() > 0)) continue;
-    const resect::Vec2 delta = ldlt.solve(a.info_delta);
+    resect::Vec2 delta = ldlt.solve(a.info_delta);
+    // Cold start: with the motion unknown, each beacon's bearings are fitted as a line in time
+    // and taken at t_fix (its own rate stands in for the vehicle's motion, to first order), when
+    // they span enough time (kMinFitSpreadS) for the rate to be determined; the information on
+    // the value at t_fix is the Schur complement of the rate's. Else their plain mean at their
+    // mean time, floored at cold_start_sigma_rad.
+    bool line_fit = false;
+    if (cold && config_.cold_start_line_fit && a.n >= 4 && a.sum_w > 0) {
+      const double mean_t = a.sum_w_dt / a.sum_w;
+      const double spread2 = a.sum_w_dt2 / a.sum_w - mean_t * mean_t;
+      if (spread2 >= kMinFitSpreadS * kMinFitSpreadS) {
+        const Eigen::Matrix2d Hbb = a.H.bottomRightCorner<2, 2>();
+        const Eigen::LLT<Eigen::Matrix2d> lbb(Hbb);
+        if (lbb.info() == Eigen::Success) {
+          const Eigen::Matrix2d Hab = a.H.topRightCorner<2, 2>();
+          const resect::Mat2 Ia = a.H.topLeftCorner<2, 2>() - Hab * lbb.solve(Hab.transpose());
+          const resect::Vec2 ga = a.g.head<2>() - Hab * lbb.solve(a.g.tail<2>());
+          const Eigen::LDLT<resect::Mat2> la(Ia);
+          if (la.info() == Eigen::Success && Ia.determinant() > 0) {
+            info = Ia;
+            delta = la.solve(ga);
+            line_fit = true;
+            ++fitted;
+            // The rate: b = Hbb^-1 (g_b - Hba a), its information the Schur complement of a's.
+            const Eigen::LLT<Eigen::Matrix2d> laa(a.H.topLeftCorner<2, 2>());
+            if (laa.info() == Eigen::Success && rate_count_ < rates_.size()) {
+              BearingRate& br = rates_[rate_count_++];
+              br.id =
+                  map_->beacons()[static_cast<std::size_t>(acc_beacon[static_cast<std::size_t>(k)])]
+                      .id;
+              br.mean = a.sum_u.normalized();
+              br.origin = a.origin / a.n;
+              br.rate = lbb.solve(a.g.tail<2>() - Hab.transpose() * delta);
+              br.info = Hbb - Hab.transpose() * laa.solve(Hab);
+            }
+          }
+        }
+      }
+    }
     resect::Observation o;
     o.id = mb.id;
     o.beacon_world_m = mb.position_m;
@@ -443,9 +554,9 @@ void Pipeline::close_epoch(const source::FrameView& frame) noexcept {
     // Uncompensated (motion not yet known): the vehicle's unknown motion within the epoch smears
     // the bearings; the cold-start floor covers it.
     const double floor_rad =
-        config_.motion_compensation && !motion_known
-            ? std::max(config_.min_bearing_sigma_rad, config_.cold_start_sigma_rad)
-            : config_.min_bearing_sigma_rad;
+        !cold ? config_.min_bearing_sigma_rad
+              : std::max(config_.min_bearing_sigma_rad, line_fit ? config_.cold_start_fit_sigma_rad
+                                                                 : config_.cold_start_sigma_rad);
     const double cap = 1.0 / (floor_rad * floor_rad);
     Eigen::SelfAdjointEigenSolver<resect::Mat2> es(info);
     resect::Vec2 ev = es.eigenvalues().cwiseMin(cap).cwiseMax(1e-6);
@@ -490,9 +601,18 @@ void Pipeline::close_epoch(const source::FrameView& frame) noexcept {
     const resect::Mat2 info_f = Mf * info_c * Mf.transpose();
     const Eigen::LLT<resect::Mat2> llt(info_f);
     o.sqrt_info = llt.matrixL().transpose();
+    fused_line_fit_[fused_.size()] = line_fit;
     fused_.push_back(o);
   }
   e.beacons_seen = static_cast<int>(fused_.size());
+  // Cold start: a beacon seen too briefly for a line fit has an unknown motion error (its rate
+  // times its mean time's offset from t_fix); with 4 fitted beacons (redundancy) it is left out.
+  if (cold && fitted >= 4 && fitted < static_cast<int>(fused_.size())) {
+    std::size_t k = 0;
+    for (std::size_t i = 0; i < fused_.size(); ++i)
+      if (fused_line_fit_[i]) fused_[k++] = fused_[i];
+    fused_.resize(k);
+  }
   // Keep the bearings recent enough to be carried into the next epoch.
   std::size_t kept = 0;
   if (config_.carry_over_ns > 0)
@@ -523,6 +643,7 @@ void Pipeline::close_epoch(const source::FrameView& frame) noexcept {
       m.t_ns = t_fix_ns;
       m.pose = est.pose;
       m.covariance = est.covariance;
+      if (cold && config_.cold_start_motion) m.has_motion = cold_motion(est, &m);
       e.updated = true;
       e.update = filter_.update(m);
       const bool accepted = e.update == filter::UpdateResult::kAccepted ||
@@ -532,13 +653,18 @@ void Pipeline::close_epoch(const source::FrameView& frame) noexcept {
       if (accepted) {
         // Validated: redundancy, no exclusion, motion known (bearings moved to t_ref) and a
         // fix the running filter accepted (a first fix after (re-)initialisation is degraded).
-        const bool redundant = est.dof > 0 && est.excluded.empty() && !est.ambiguous &&
-                               (motion_known || !config_.motion_compensation);
+        // Validated: redundancy, no exclusion, bearings brought to t_fix (by the known motion,
+        // or each by its own fitted line), and the output carried to t_ref by a velocity known
+        // well enough: the filter's after this fix (at cold start, from this fix and the last).
+        const bool at_t_fix = !config_.motion_compensation || motion_known ||
+                              (fitted == static_cast<int>(fused_.size()));
+        const bool redundant = est.dof > 0 && est.excluded.empty() && !est.ambiguous && at_t_fix;
+        const std::optional<filter::FilterState> after = filter_.predict(e.t_ref_ns);
         const bool motion_good =
             !config_.motion_compensation ||
-            (motion && motion->covariance.block<3, 3>(3, 3).diagonal().maxCoeff() <
-                           config_.max_velocity_sigma_for_validation_mps *
-                               config_.max_velocity_sigma_for_validation_mps);
+            (after && after->covariance.block<3, 3>(3, 3).diagonal().maxCoeff() <
+                          config_.max_velocity_sigma_for_validation_mps *
+                              config_.max_velocity_sigma_for_validation_mps);
         validated_fix = redundant && motion_good && e.update == filter::UpdateResult::kAccepted;
         degraded_fix = !validated_fix;
       }

@@ -17,8 +17,10 @@
 // The fix is stamped at t_fix; the filter carries it to t_ref. A beacon with no bearing in an
 // epoch is represented by its bearings of the last carry_over_ns (compensated the same way) while
 // that motion error stays within max_carried_motion_ratio of their noise. Until the filter knows
-// the velocity (sigma < 1 m/s) bearings are not compensated: floored at cold_start_sigma_rad, the
-// fix is never validated. resect::estimate_pose
+// the velocity (sigma < 1 m/s) — the cold start — each beacon's bearings are fitted as a line in
+// time and taken at t_fix, and the lines' slopes give the vehicle's velocity and body rate, which
+// the fix carries into the filter (docs/lpsd.md "Cold start"); a beacon too brief for a line is
+// floored at cold_start_sigma_rad and its fix never validated. resect::estimate_pose
 // solves the epoch (chi-square detection, exclusion with >= 5 beacons, the filter's prediction as
 // the prior that decides a 3-beacon ambiguity); a solved fix updates filter::PoseFilter, whose
 // state at t_ref is the epoch's output. Integrity of the output: validated (a fix with redundancy
@@ -95,6 +97,15 @@ struct PipelineConfig {
   // the first fixes could not test); the filter settles near 0.1-0.15 m/s on the default pass.
   double max_velocity_sigma_for_validation_mps = 0.15;
   double cold_start_sigma_rad = 3.5e-4;  // fused-bearing floor while motion is unknown (0.02 deg)
+  // ... for a beacon whose bearings were fitted as a line in time (the curvature the line leaves
+  // out: a beacon 15 m abeam at 3.3 m/s bends its bearing by ~2e-5 rad over an epoch).
+  double cold_start_fit_sigma_rad = 3.5e-5;
+  bool cold_start_line_fit = true;  // false: the plain mean at its mean time (for comparison)
+  // The lines' rates give the vehicle's velocity and body rate, which initialise the filter (its
+  // first fix then knows its motion); sigma floors added to what the rates' noise gives.
+  bool cold_start_motion = true;
+  double cold_start_velocity_floor_mps = 0.02;
+  double cold_start_rate_floor_rps = 0.002;
   // The rig camera each source (frame stream) is, in source order: one front end (detector,
   // tracker) per entry. Source 0 closes the epochs; feed the others' frames of the same instant
   // first.
@@ -139,6 +150,7 @@ struct PipelineStats {
 class Pipeline {
  public:
   static constexpr std::size_t kMaxRecords = 8192;  // bearings per epoch
+  static constexpr double kMinFitSpreadS = 0.004;   // rms time spread for a cold-start line fit
   // A gap in camera 0's frames up to this long is caught up epoch by epoch (process()).
   static constexpr std::int64_t kCatchUpNs = 1'000'000'000;
 
@@ -217,7 +229,23 @@ class Pipeline {
   std::vector<FrontEnd> fronts_;
   filter::PoseFilter filter_;
   std::vector<Record> records_;
-  std::vector<Record> comp_;   // scratch: records compensated to t_ref
+  std::vector<Record> comp_;                                // scratch: records compensated to t_ref
+  std::array<bool, resect::kMaxBeacons> fused_line_fit_{};  // per fused_: cold-start line fit
+  // Cold start: each line-fitted beacon's bearing rate (tangent coordinates of `mean`, rad/s)
+  // and its information, for the motion the fix initialises the filter with (cold_motion()).
+  struct BearingRate {
+    std::uint32_t id = 0;
+    resect::Vec3 mean = resect::Vec3::UnitX();   // body-frame bearing the basis is taken at
+    resect::Vec3 origin = resect::Vec3::Zero();  // its camera's centre, body frame
+    resect::Vec2 rate = resect::Vec2::Zero();
+    resect::Mat2 info = resect::Mat2::Zero();
+  };
+  std::array<BearingRate, resect::kMaxBeacons> rates_{};
+  std::size_t rate_count_ = 0;
+  std::array<double, 2 * resect::kMaxBeacons + 1> motion_chi2_limit_{};  // by dof, p = 1e-3
+  // The vehicle's velocity (world) and body rate from the epoch's bearing rates about `fix`:
+  // false when fewer than 4 used beacons have a rate or their rates disagree (chi-square).
+  bool cold_motion(const resect::Estimate& fix, filter::PoseMeasurement* m) const noexcept;
   std::vector<char> has_new_;  // scratch: per beacon, a bearing of this epoch
   std::size_t record_count_ = 0;
   std::vector<resect::Observation> fused_;

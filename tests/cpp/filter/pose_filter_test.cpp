@@ -350,6 +350,66 @@ void expect_same_state(const PoseFilter& f, const FilterState& before, std::int6
   EXPECT_EQ(after->covariance, before.covariance);
 }
 
+// A fix carrying its measured motion (lpsd's cold start: the bearings' rates): at initialisation
+// it replaces the priors, so the second fix already knows the velocity; in a running filter it
+// is fused after the pose, and one that fails its gate is left out with the pose kept.
+TEST(PoseFilter, AMeasuredMotionInitialisesAndIsFused) {
+  FixSource src(31, fix_covariance());
+  const Vec3 v_true = (straight(1).p - straight(0).p) / 0.1;
+  PoseMeasurement first = src.fix(kT0Ns, straight(0));
+  first.has_motion = true;
+  first.velocity_world_mps = v_true + Vec3(0.01, -0.02, 0.005);
+  first.angular_rate_body_rps = Vec3::Zero();
+  Mat6 mc = Mat6::Identity() * 0.03 * 0.03;
+  mc.bottomRightCorner<3, 3>() = Mat3::Identity() * 0.002 * 0.002;
+  first.motion_covariance = mc;
+  PoseFilter f{FilterConfig{}};
+  ASSERT_EQ(f.update(first), UpdateResult::kInitialized);
+  std::optional<FilterState> s = f.predict(kT0Ns);
+  ASSERT_TRUE(s);
+  EXPECT_NEAR((s->velocity_world_mps - first.velocity_world_mps).norm(), 0, 1e-12);
+  EXPECT_NEAR(std::sqrt(s->covariance(3, 3)), 0.03, 1e-9) << "the motion's sigma, not the prior's";
+  EXPECT_NEAR(std::sqrt(s->covariance(9, 9)), 0.002, 1e-9);
+
+  // Without the motion the same fix leaves the velocity at the 3 m/s prior.
+  PoseFilter plain{FilterConfig{}};
+  PoseMeasurement bare = first;
+  bare.has_motion = false;
+  ASSERT_EQ(plain.update(bare), UpdateResult::kInitialized);
+  EXPECT_NEAR(std::sqrt(plain.predict(kT0Ns)->covariance(3, 3)), 3.0, 1e-9);
+
+  // Running: a consistent motion tightens the velocity; a wrong one (5 m/s off) is left out.
+  for (int k = 1; k < 20; ++k)
+    ASSERT_EQ(f.update(src.fix(kT0Ns + k * kStepNs, straight(k))), UpdateResult::kAccepted);
+  PoseFilter g = f;
+  PoseMeasurement good = src.fix(kT0Ns + 20 * kStepNs, straight(20));
+  PoseMeasurement bad = good;
+  good.has_motion = bad.has_motion = true;
+  good.velocity_world_mps = v_true;
+  bad.velocity_world_mps = v_true + Vec3(5, 0, 0);
+  good.angular_rate_body_rps = bad.angular_rate_body_rps = Vec3::Zero();
+  good.motion_covariance = bad.motion_covariance = Mat6::Identity() * 0.01 * 0.01;
+  PoseMeasurement none = good;
+  none.has_motion = false;
+  PoseFilter h = f;
+  ASSERT_EQ(f.update(good), UpdateResult::kAccepted);
+  ASSERT_EQ(g.update(bad), UpdateResult::kAccepted) << "the pose is still good";
+  ASSERT_EQ(h.update(none), UpdateResult::kAccepted);
+  const FilterState fg = *f.predict(good.t_ns), gb = *g.predict(good.t_ns),
+                    hn = *h.predict(good.t_ns);
+  EXPECT_LT(fg.covariance(3, 3), 0.5 * hn.covariance(3, 3)) << "the motion was not fused";
+  EXPECT_LT((fg.velocity_world_mps - v_true).norm(), 0.03);
+  EXPECT_NEAR((gb.velocity_world_mps - hn.velocity_world_mps).norm(), 0, 1e-12)
+      << "a motion outside the gate moved the state";
+  EXPECT_NEAR(gb.covariance(3, 3), hn.covariance(3, 3), 1e-15);
+
+  // A motion covariance that is not positive definite makes the fix invalid: nothing changes.
+  PoseMeasurement broken = src.fix(kT0Ns + 21 * kStepNs, straight(21));
+  broken.has_motion = true;
+  broken.motion_covariance = -Mat6::Identity();
+  EXPECT_EQ(h.update(broken), UpdateResult::kInvalid);
+}
+
 TEST(PoseFilter, GatesA5mOutlierAndKeepsTheState) {
   const std::uint64_t seed = 22;
   FixSource src(seed, fix_covariance());

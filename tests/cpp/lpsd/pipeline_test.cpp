@@ -27,6 +27,8 @@ struct PipelineRun {
   double max_validated_h_err_over_sigma = 0;  // the error against the sigma the epoch reports
   long allocations_in_process = 0;
   std::vector<std::int64_t> utc_ns;  // of every epoch closed, in order
+  int first_fix_epoch = -1;          // the first epoch with a state (the filter's first fix)
+  int first_validated_epoch = -1;
 };
 
 struct RunOptions {
@@ -35,6 +37,7 @@ struct RunOptions {
   bool compensate = true;        // lpsd's motion compensation
   double gap_start_s = -1;       // camera frames lost from this time (a stalled loop) ...
   double gap_s = 0;              // ... for this long
+  bool cold_start_line_fit = true;
 };
 
 PipelineRun run_default(double seconds, RunOptions opt) {
@@ -64,6 +67,7 @@ PipelineRun run_default(double seconds, RunOptions opt) {
   pc.carry_over_ns = static_cast<std::int64_t>(cfg.carry_over_s * 1e9);
   pc.max_carried_motion_ratio = cfg.carry_over_max_motion_ratio;
   pc.filter.keep_motion_on_reinit = true;
+  pc.cold_start_line_fit = opt.cold_start_line_fit;
   lpsd::Pipeline p(beacons, rig, cam.sensor(), det, pc);
 
   PipelineRun r;
@@ -99,7 +103,9 @@ PipelineRun run_default(double seconds, RunOptions opt) {
       continue;
     }
     EXPECT_TRUE(e.state.has_value());
+    if (r.first_fix_epoch < 0) r.first_fix_epoch = r.epochs - 1;
     if (e.integrity != nmea::Integrity::kValidated) continue;
+    if (r.first_validated_epoch < 0) r.first_validated_epoch = r.epochs - 1;
     EXPECT_GE(e.beacons_used, 4) << "validated needs redundancy";
     const resect::Pose t =
         truth.body_pose(1e-9 * static_cast<double>(e.t_ref_ns - s.start_time_ns));
@@ -134,6 +140,30 @@ TEST(Pipeline, DefaultScenarioGivesValidatedCentimetreFixes) {
       "validated horizontal RMS %.2f cm, max %.2f cm (%.2f sigma), heading max %.4f deg\n",
       r.epochs, r.validated, r.degraded, r.coasting, r.no_fix, 100 * rms,
       100 * r.max_validated_h_err_m, r.max_validated_h_err_over_sigma, r.max_heading_err_deg);
+}
+
+// Cold start: before the filter knows the velocity, each beacon's bearings are fitted as a line
+// in time and taken at the fix's time, so the first fixes are as good as the rest and the second
+// one (the first the running filter accepts, its velocity from two fixes) can be validated. With
+// the plain mean of each beacon's bearings at their mean time (floored at 0.02 deg) the filter
+// needs four or five fixes. The very first fix has beacons identified late in its epoch (one or
+// two bearings, no line) and is looser, so the second often still waits for a third.
+TEST(Pipeline, AColdStartIsValidatedWithinItsThirdFix) {
+  const PipelineRun r = run_default(2.0, {});
+  const PipelineRun m = run_default(2.0, {.cold_start_line_fit = false});
+  ASSERT_GE(r.first_fix_epoch, 0) << "no fix at all";
+  ASSERT_GE(r.first_validated_epoch, 0) << "nothing validated in 2 s";
+  ASSERT_GE(m.first_validated_epoch, 0) << "nothing validated in 2 s without the line fit";
+  EXPECT_EQ(r.first_fix_epoch, m.first_fix_epoch) << "the same acquisition";
+  EXPECT_LE(r.first_validated_epoch - r.first_fix_epoch, 3);
+  EXPECT_LT(r.first_validated_epoch, m.first_validated_epoch) << "the line fit gained nothing";
+  EXPECT_LT(r.max_validated_h_err_m, 0.03);
+  EXPECT_LT(r.max_validated_h_err_over_sigma, 3.0) << "a validated fix far outside its sigma";
+  std::printf(
+      "[ measured ] first fix at epoch %d; first validated at %d with the line fit (%d of %d "
+      "validated), at %d without (%d)\n",
+      r.first_fix_epoch, r.first_validated_epoch, r.validated, r.epochs, m.first_validated_epoch,
+      m.validated);
 }
 
 // Frames lost for 0.35 s (the loop stalled, the camera dropped them): the epochs in the gap are
