@@ -315,3 +315,38 @@ def test_a_firmware_that_fails_its_self_test_is_rolled_back(lpsd):
         device.upload(dev, "firmware", bad, timeout=15)
         assert device.status(dev)["firmware"] == "rolled_back"
         assert current.read_bytes() == good, "the failing binary replaced the good one"
+
+
+def test_without_a_store_lpsd_leaves_no_temporary_directory(lps_bin, tmp_path):
+    """With no maintenance.store_dir lpsd keeps a temporary store (in $TMPDIR) that refuses
+    uploads; it is gone when lpsd ends, by --duration or by SIGTERM, and when the config fails."""
+    scratch = tmp_path / "tmp"
+    scratch.mkdir()
+    env = {"PATH": "/usr/bin:/bin", "TMPDIR": str(scratch)}
+    cmd = [str(lps_bin("lpsd")), "--config", str(CONFIG), "--serial", "file:/dev/null"]
+    done = subprocess.run(cmd + ["--duration", "0.5", "--quiet"], env=env, capture_output=True)
+    assert done.returncode == 0, done.stderr
+    assert list(scratch.iterdir()) == []
+
+    proc = subprocess.Popen(cmd + ["--quiet"], env=env, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 20
+    while not any(scratch.iterdir()):  # the store exists while lpsd runs
+        assert proc.poll() is None and time.monotonic() < deadline, proc.stderr.read()
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGTERM)
+    assert proc.wait(timeout=20) == 0
+    assert list(scratch.iterdir()) == []
+
+    # A map that is not there fails the start after the temporary store was made.
+    bad = tmp_path / "bad.yaml"
+    text = CONFIG.read_text().replace("file: default_map.yaml", f"file: {tmp_path}/no_map.yaml")
+    bad.write_text(text.replace("../../tests/scenarios/", f"{ROOT}/tests/scenarios/"))
+    failed = subprocess.run(
+        cmd[:2] + [str(bad)] + cmd[3:] + ["--duration", "0.5"],
+        env=env,
+        capture_output=True,
+        text=True,
+    )
+    assert failed.returncode != 0
+    assert "no_map.yaml" in failed.stderr
+    assert list(scratch.iterdir()) == []

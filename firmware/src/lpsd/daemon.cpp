@@ -103,6 +103,12 @@ std::unique_ptr<serial::SerialLink> open_link(const std::string& spec, int baud)
   return std::make_unique<serial::SerialLink>(serial::SerialLink::open_device(spec, baud));
 }
 
+Daemon::ScratchDir::~ScratchDir() {
+  if (path.empty()) return;
+  std::error_code ec;
+  fs::remove_all(path, ec);  // best effort: a leftover empty directory in /tmp is harmless
+}
+
 Daemon::Daemon(const DaemonOptions& options) : options_(options) {
   config_ = load_config(options_.config_path);
   if (options_.serial) config_.serial_port = *options_.serial;
@@ -118,9 +124,13 @@ Daemon::Daemon(const DaemonOptions& options) : options_(options) {
   std::string store_dir = config_.maintenance.store_dir;
   const bool have_store = !store_dir.empty();
   if (!have_store) {
-    char tmpl[] = "/tmp/lpsd-nostore-XXXXXX";
-    if (!mkdtemp(tmpl)) throw std::runtime_error("mkdtemp failed");
+    const char* tmpdir = std::getenv("TMPDIR");
+    std::string tmpl = std::string(tmpdir && *tmpdir ? tmpdir : "/tmp") + "/lpsd-nostore-XXXXXX";
+    if (!mkdtemp(tmpl.data()))
+      throw std::runtime_error("cannot create a temporary store in " + tmpl + ": " +
+                               std::strerror(errno));
     store_dir = tmpl;
+    scratch_store_.path = store_dir;
   }
   std::error_code ec;
   fs::create_directories(store_dir, ec);

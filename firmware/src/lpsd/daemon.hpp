@@ -115,6 +115,17 @@ class Daemon : private protocol::MaintenanceBackend {
   std::unique_ptr<decode::WindowController> windows_;
   std::unique_ptr<nmea::EpochWriter> writer_;
   std::unique_ptr<serial::SerialLink> link_;
+  // Without a configured store, a temporary directory that only satisfies the server (every
+  // upload is refused); removed when the daemon ends, or when its construction fails. Declared
+  // before store_ so that it outlives it.
+  struct ScratchDir {
+    std::string path;
+    ScratchDir() = default;
+    ScratchDir(const ScratchDir&) = delete;
+    ScratchDir& operator=(const ScratchDir&) = delete;
+    ~ScratchDir();
+  };
+  ScratchDir scratch_store_;
   std::unique_ptr<protocol::FileStore> store_;
   std::unique_ptr<protocol::MaintenanceServer> server_;
   std::string sensor_text_;
