@@ -17,8 +17,12 @@ constexpr int kShakingHoldFrames = 60;
 constexpr float kGlintFactor = 3.0f;  // a level this many times the usual on level: a glint
 // A frame the decoded code puts inside an on chip: on when this significant above the off
 // level, with a fit of this fraction of the usual amplitude, and up to this many times the
-// usual level (scintillation peaks of 4x occur at index 0.4).
-constexpr float kCodeOnSigma = 3.0f;
+// usual level (scintillation peaks of 4x occur at index 0.4). The code already says the beacon
+// is lit, so this is not a detection decision but a floor under the fit (which has its own
+// min_fit_snr): at 3 sigma a beacon of SNR 12 (a 3x3 aperture's photons) lost 4 % of its frames
+// to scintillation fades, at 2 sigma 2 % (default scenario, 3000 frames: detect rate 0.65 ->
+// 0.74, of the visible frames 0.86 -> 0.93); at 1.5 and 1 fits to noise came through.
+constexpr float kCodeOnSigma = 2.0f;
 constexpr float kCodeOffSigma = 2.0f;
 constexpr double kCodeOnAmplitudeRatio = 0.1;
 constexpr float kCodeOnGlintFactor = 6.0f;

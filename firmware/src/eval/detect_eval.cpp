@@ -96,8 +96,15 @@ nlohmann::json to_json(const DetectEvalResult& r) {
     o["acq_s"] = e.acquisition_s ? nlohmann::json(*e.acquisition_s) : nlohmann::json(nullptr);
     o["in_view_s"] = e.in_view_s;
     o["beacon_frames"] = e.beacon_frames;
-    if (e.beacon_frames > 0)
+    if (e.beacon_frames > 0) {
       o["detect_rate"] = static_cast<double>(e.detected) / static_cast<double>(e.beacon_frames);
+      o["mean_snr"] = e.mean_snr;
+      o["visible_fraction"] =
+          static_cast<double>(e.visible_frames) / static_cast<double>(e.beacon_frames);
+    }
+    if (e.visible_frames > 0)
+      o["detect_rate_visible"] =
+          static_cast<double>(e.visible_detected) / static_cast<double>(e.visible_frames);
     eps.push_back(o);
   }
   j["episodes"] = eps;
@@ -148,6 +155,8 @@ DetectEvalResult run_detect_eval(const DetectEvalConfig& config) {
     std::int64_t first_view_ns = -1, acquired_ns = -1;
     std::int64_t beacon_frames = 0, detected = 0;
     std::int64_t last_view_ns = -1;
+    std::int64_t visible_frames = 0, visible_detected = 0;
+    double sum_snr = 0;  // over its scored beacon-frames
   };
   struct PerBeacon {
     int episode = -1;
@@ -306,9 +315,15 @@ DetectEvalResult run_detect_eval(const DetectEvalConfig& config) {
       const double snr =
           s_e /
           std::sqrt(s_e + 9.0 * (bt.background_e + sensor.read_noise_e * sensor.read_noise_e));
+      Episode& epm = episodes[static_cast<std::size_t>(beacons[bt.id].episode)];
+      epm.sum_snr += snr;
       if (snr >= kVisibleSnr) {
         ++r.visible_frames;
-        if (seen) ++r.visible_detected;
+        ++epm.visible_frames;
+        if (seen) {
+          ++r.visible_detected;
+          ++epm.visible_detected;
+        }
       }
     }
   }
@@ -319,6 +334,9 @@ DetectEvalResult run_detect_eval(const DetectEvalConfig& config) {
     er.scored = ep.scored;
     er.beacon_frames = ep.beacon_frames;
     er.detected = ep.detected;
+    er.visible_frames = ep.visible_frames;
+    er.visible_detected = ep.visible_detected;
+    if (ep.beacon_frames > 0) er.mean_snr = ep.sum_snr / static_cast<double>(ep.beacon_frames);
     if (ep.acquired_ns >= 0)
       er.acquisition_s = 1e-9 * static_cast<double>(ep.acquired_ns - ep.first_view_ns);
     er.in_view_s = 1e-9 * static_cast<double>(ep.last_view_ns - ep.first_view_ns);

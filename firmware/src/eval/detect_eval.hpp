@@ -42,6 +42,8 @@ struct EpisodeResult {
   std::optional<double> acquisition_s;  // from coming into view to the correct ID
   double in_view_s = 0;                 // first to last frame in view
   std::int64_t beacon_frames = 0, detected = 0;
+  std::int64_t visible_frames = 0, visible_detected = 0;  // of those, SNR >= 5 in a 3x3 aperture
+  double mean_snr = 0;  // the photons' SNR in a 3x3 aperture, mean over its beacon-frames
 };
 
 struct DetectEvalResult {
