@@ -16,6 +16,15 @@ option(LPS_WITH_HARDWARE "Build the libcamera and libgpiod backends" ON)
 option(LPS_BUILD_BENCH "Build the benchmarks (Google Benchmark, OpenGV, OpenCV peers)" ON)
 option(LPS_BUILD_TESTS "Build the GoogleTest suites" ON)
 
+# x86-64 builds target x86-64-v2 (SSE4.2: every x86-64 processor since 2009): the detector's
+# per-pixel 16-bit min/max and 32-bit max are then single instructions, where the x86-64 baseline
+# (SSE2) emulates them (a shaking 1456x96 band: 212 -> 183 us). ARM64 (the Raspberry Pi) has them
+# in its baseline. Empty: the compiler's default.
+set(LPS_X86_64_LEVEL "x86-64-v2" CACHE STRING "-march= for x86-64 builds (empty: the default)")
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64)$" AND LPS_X86_64_LEVEL)
+  add_compile_options(-march=${LPS_X86_64_LEVEL})
+endif()
+
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
