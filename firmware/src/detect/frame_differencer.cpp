@@ -217,24 +217,34 @@ void FrameDifferencer::neighbourhood_span(int by, int bx0, int bx1, int oy0, int
   std::int16_t* __restrict dp = last_diff_.data() + base;
   const int shift = config_.ema_shift;
   std::uint32_t hit = 0;
+  // The range test in 16-bit lanes with saturating arithmetic (twice the lanes of 32-bit work):
+  // a widened bound past 0 or 65535 clamps there, and as S and S' are 4-pixel sums of at most
+  // 14 bits (<= 65532) the distances are those of unbounded arithmetic.
+  auto sub_sat = [](std::uint16_t a, std::uint16_t b) {
+    return static_cast<std::uint16_t>(a > b ? a - b : 0);
+  };
+  auto add_sat = [](std::uint16_t a, std::uint16_t b) {
+    const std::uint32_t r = static_cast<std::uint32_t>(a) + b;
+    return static_cast<std::uint16_t>(r > 0xffffu ? 0xffffu : r);
+  };
   for (int i = 0; i < n; ++i) {
-    std::int32_t lo_p = std::min(std::min(pmin[i], pmin[i + 1]), pmin[i + 2]);
-    std::int32_t hi_p = std::max(std::max(pmax[i], pmax[i + 1]), pmax[i + 2]);
-    std::int32_t lo_c = std::min(std::min(cmin[i], cmin[i + 1]), cmin[i + 2]);
-    std::int32_t hi_c = std::max(std::max(cmax[i], cmax[i + 1]), cmax[i + 2]);
+    std::uint16_t lo_p = std::min(std::min(pmin[i], pmin[i + 1]), pmin[i + 2]);
+    std::uint16_t hi_p = std::max(std::max(pmax[i], pmax[i + 1]), pmax[i + 2]);
+    std::uint16_t lo_c = std::min(std::min(cmin[i], cmin[i + 1]), cmin[i + 2]);
+    std::uint16_t hi_c = std::max(std::max(cmax[i], cmax[i + 1]), cmax[i + 2]);
     // Widened by a fraction of itself: at a texture's peak the blocks' samples miss the crest
     // that a sub-pixel move brings under a block.
-    const std::int32_t wp = (hi_p - lo_p) >> kRangeWidenShift,
-                       wc = (hi_c - lo_c) >> kRangeWidenShift;
-    lo_p -= wp;
-    hi_p += wp;
-    lo_c -= wc;
-    hi_c += wc;
-    const std::int32_t s = cp[i], sv = sp[i];
+    const auto wp = static_cast<std::uint16_t>((hi_p - lo_p) >> kRangeWidenShift);
+    const auto wc = static_cast<std::uint16_t>((hi_c - lo_c) >> kRangeWidenShift);
+    lo_p = sub_sat(lo_p, wp);
+    hi_p = add_sat(hi_p, wp);
+    lo_c = sub_sat(lo_c, wc);
+    hi_c = add_sat(hi_c, wc);
+    const std::uint16_t s = cp[i], sv = sp[i];
     // Distance of S from [lo_p, hi_p] and of S' from [lo_c, hi_c]; the larger.
-    const std::int32_t d1 = std::max(std::max(s - hi_p, lo_p - s), 0);
-    const std::int32_t d2 = std::max(std::max(sv - hi_c, lo_c - sv), 0);
-    const std::int32_t a = std::max(d1, d2) << kFracBits;
+    const std::uint16_t d1 = std::max(sub_sat(s, hi_p), sub_sat(lo_p, s));
+    const std::uint16_t d2 = std::max(sub_sat(sv, hi_c), sub_sat(lo_c, sv));
+    const std::int32_t a = static_cast<std::int32_t>(std::max(d1, d2)) << kFracBits;
     const std::int32_t mv = static_cast<std::int32_t>(mp[i]);
     const std::int32_t next = mv + ((a - mv) >> shift);
     mp[i] = static_cast<std::uint32_t>(next);

@@ -137,7 +137,41 @@ FrameMotion GlobalMotion::update(const source::FrameView& f) noexcept {
   const int xm = w1 / 2;
   ProfileSet& cur = profiles_[current_];
   std::fill(cur.col_all, cur.col_all + w1, 0u);
-  for (int y = 0; y < h1; ++y) {
+  // Two rows per pass (y and y + 1, reading y + 2 for the second's y gradient): the column
+  // profile is read and written once per two rows. Integer sums: the order does not matter.
+  int y = 0;
+  for (; y + 1 < h1; y += 2) {
+    const std::uint16_t* __restrict r = f.row(y);
+    const std::uint16_t* __restrict d = f.row(y + 1);
+    const std::uint16_t* __restrict e = f.row(y + 2);
+    std::uint32_t* __restrict col = cur.col_all;
+    auto pass2 = [&](int x0, int x1, std::uint32_t* first, std::uint32_t* second) {
+      std::uint32_t s0 = 0, s1 = 0;
+      for (int x = x0; x < x1; ++x) {
+        const std::int32_t v = static_cast<std::int32_t>(r[x] & mask);
+        const std::int32_t u = static_cast<std::int32_t>(d[x] & mask);
+        const std::int32_t gx0 = static_cast<std::int32_t>(r[x + 1] & mask) - v;
+        const std::int32_t gx1 = static_cast<std::int32_t>(d[x + 1] & mask) - u;
+        const std::int32_t gy0 = u - v;
+        const std::int32_t gy1 = static_cast<std::int32_t>(e[x] & mask) - u;
+        col[x] += static_cast<std::uint32_t>((gx0 < 0 ? -gx0 : gx0) + (gx1 < 0 ? -gx1 : gx1));
+        s0 += static_cast<std::uint32_t>(gy0 < 0 ? -gy0 : gy0);
+        s1 += static_cast<std::uint32_t>(gy1 < 0 ? -gy1 : gy1);
+      }
+      *first = s0;
+      *second = s1;
+    };
+    std::uint32_t l0, l1, r0, r1;
+    pass2(0, xm, &l0, &l1);
+    pass2(xm, w1, &r0, &r1);
+    cur.row_a[y] = l0;
+    cur.row_b[y] = r0;
+    cur.row_all[y] = l0 + r0;
+    cur.row_a[y + 1] = l1;
+    cur.row_b[y + 1] = r1;
+    cur.row_all[y + 1] = l1 + r1;
+  }
+  for (; y < h1; ++y) {
     const std::uint16_t* __restrict r = f.row(y);
     const std::uint16_t* __restrict d = f.row(y + 1);
     std::uint32_t* __restrict col = cur.col_all;
