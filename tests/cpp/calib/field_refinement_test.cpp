@@ -179,6 +179,82 @@ TEST(FieldRefinement, RecoversFocalErrorAndCameraRotationWithinThreeSigma) {
   }
 }
 
+// The thesis' trouble (§6.1): an omnidirectional camera whose mirror is tilted against the camera
+// by 1.5 deg, and whose centre is 2 px off, calibrated as if aligned. For the central OCamCalib
+// model the misalignment is a rotation of the camera's rays, so the camera's rotation takes it up
+// (with the centre); the refined rig must put every observed beacon where the true one does.
+TEST(FieldRefinement, AnOmniCamerasMirrorTiltIsTakenUpByItsRotationAndCentre) {
+  const std::uint32_t seed = 12;
+  SCOPED_TRACE("seed " + std::to_string(seed));
+  camera::RigConfig truth = default_like_rig();
+  camera::OcamParams oc;  // a 1280x720 omni camera's calibration (OCamCalib's sample values)
+  oc.width = 1280;
+  oc.height = 720;
+  oc.centre_px = Vec2(638.74, 361.32);
+  oc.c = 0.999780;
+  oc.d = -0.000091;
+  oc.e = -0.000002;
+  oc.pol = {-239.72, 0, 5.85e-5, -2.64e-7, 5.45e-10};
+  const Vec3 tilt = Vec3(0.6, -0.8, 0.1).normalized() * 1.5 * kDeg;
+  oc.misalignment_rad = tilt;
+  truth.cameras[1].name = "omni";
+  truth.cameras[1].params = oc;
+  const double sigma = 0.05;
+  const auto g = generate(truth, field_beacons(), 60, 3.3, sigma, seed);
+  std::size_t omni_obs = 0;
+  for (const auto& o : g.obs) omni_obs += o.camera == 1;
+  ASSERT_GT(omni_obs, 500u);
+  camera::RigConfig start = truth;
+  auto& so = std::get<camera::OcamParams>(start.cameras[1].params);
+  so.misalignment_rad = Vec3::Zero();  // believed aligned
+  so.centre_px += Vec2(2.0, -1.5);
+  FieldOptions opt;
+  opt.free = {"cu", "cv", "rotation"};
+  const FieldResult r = refine_field_calibration(start, g.obs, g.epochs, opt);
+  EXPECT_TRUE(r.converged);
+  const double noise_rms = sigma * std::sqrt(2.0);
+  ASSERT_EQ(r.cameras.size(), 2u);
+  EXPECT_GT(r.cameras[1].rms_before_px, 10 * noise_rms);
+  EXPECT_LT(r.cameras[1].rms_after_px, 1.1 * noise_rms);
+  // The refined rig against the true one at every observed beacon, from the true poses: the
+  // calibration's own error, without the pixel noise.
+  const auto true_model = camera::make_camera(truth.cameras[1].params);
+  const auto refined_model = camera::make_camera(r.rig.cameras[1].params);
+  double se = 0;
+  int n = 0;
+  for (const auto& o : g.obs) {
+    if (o.camera != 1) continue;
+    // The pose at the observation's own time, as generate() drew it: the nearest epoch's
+    // differs, but both rigs see the beacon from the same body-frame point.
+    const auto k = std::min<std::size_t>(
+        g.epochs.size() - 1,
+        static_cast<std::size_t>(std::llround(static_cast<double>(o.t_ns) / 1e8)));
+    const auto& e = g.epochs[k];
+    const Vec3 Xb = e.pose.R_world_body.transpose() * (o.beacon_world_m - e.pose.position_m);
+    Vec2 pt, pr;
+    const auto& ct = truth.cameras[1];
+    const auto& cr = r.rig.cameras[1];
+    if (!true_model->project(ct.R_body_camera.transpose() * (Xb - ct.t_body_camera_m), &pt) ||
+        !refined_model->project(cr.R_body_camera.transpose() * (Xb - cr.t_body_camera_m), &pr))
+      continue;
+    se += (pt - pr).squaredNorm();
+    ++n;
+  }
+  ASSERT_GT(n, 500);
+  const double calib_error_px = std::sqrt(se / n);
+  EXPECT_LT(calib_error_px, 0.05) << "the refined omni camera misplaces the beacons";
+  std::printf(
+      "[ measured ] omni camera, 1.5 deg mirror tilt + 2.5 px centre: RMS %.4f -> %.4f px "
+      "(noise %.4f); calibration error at the beacons %.4f px\n",
+      r.cameras[1].rms_before_px, r.cameras[1].rms_after_px, noise_rms, calib_error_px);
+  // The rotation it found is the tilt (up to what the centre took of it).
+  const Eigen::AngleAxisd rot(r.rig.cameras[1].R_body_camera *
+                              start.cameras[1].R_body_camera.transpose());
+  const Eigen::AngleAxisd want(truth.cameras[1].R_body_camera * exp_so3(tilt) *
+                               start.cameras[1].R_body_camera.transpose());
+  EXPECT_NEAR(rot.angle() / kDeg, want.angle() / kDeg, 0.5);
+}
+
 TEST(FieldRefinement, BeaconsNearTheImageCentreCannotDetermineK2) {
   const std::uint32_t seed = 3;
   SCOPED_TRACE("seed " + std::to_string(seed));
