@@ -106,6 +106,19 @@ Generated generate(const camera::RigConfig& truth, const std::vector<Vec3>& beac
   return g;
 }
 
+// A 1280x720 omnidirectional camera's calibration (OCamCalib's sample values).
+camera::OcamParams sample_ocam() {
+  camera::OcamParams oc;
+  oc.width = 1280;
+  oc.height = 720;
+  oc.centre_px = Vec2(638.74, 361.32);
+  oc.c = 0.999780;
+  oc.d = -0.000091;
+  oc.e = -0.000002;
+  oc.pol = {-239.72, 0, 5.85e-5, -2.64e-7, 5.45e-10};
+  return oc;
+}
+
 std::vector<Vec3> field_beacons() {
   std::vector<Vec3> b;
   for (int i = 0; i < 5; ++i) {
@@ -187,14 +200,7 @@ TEST(FieldRefinement, AnOmniCamerasMirrorTiltIsTakenUpByItsRotationAndCentre) {
   const std::uint32_t seed = 12;
   SCOPED_TRACE("seed " + std::to_string(seed));
   camera::RigConfig truth = default_like_rig();
-  camera::OcamParams oc;  // a 1280x720 omni camera's calibration (OCamCalib's sample values)
-  oc.width = 1280;
-  oc.height = 720;
-  oc.centre_px = Vec2(638.74, 361.32);
-  oc.c = 0.999780;
-  oc.d = -0.000091;
-  oc.e = -0.000002;
-  oc.pol = {-239.72, 0, 5.85e-5, -2.64e-7, 5.45e-10};
+  camera::OcamParams oc = sample_ocam();
   const Vec3 tilt = Vec3(0.6, -0.8, 0.1).normalized() * 1.5 * kDeg;
   oc.misalignment_rad = tilt;
   truth.cameras[1].name = "omni";
@@ -317,14 +323,7 @@ TEST(FieldRefinement, IntrinsicJacobiansMatchFiniteDifferences) {
   fe.cy = 544;
   fe.alpha = 0.001;
   fe.k = {0.01, -0.002, 0.0005, -0.0001};
-  camera::OcamParams oc;
-  oc.width = 1280;
-  oc.height = 720;
-  oc.centre_px = Vec2(638.74, 361.32);
-  oc.c = 0.999780;
-  oc.d = -0.000091;
-  oc.e = -0.000002;
-  oc.pol = {-239.72, 0, 5.85e-5, -2.64e-7, 5.45e-10};
+  const camera::OcamParams oc = sample_ocam();
   for (const camera::CameraParams& params :
        {camera::CameraParams(ph), camera::CameraParams(fe), camera::CameraParams(oc)}) {
     const auto model = camera::make_camera(params);
