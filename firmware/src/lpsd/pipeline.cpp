@@ -651,11 +651,10 @@ void Pipeline::close_epoch(const source::FrameView& frame) noexcept {
                             e.update == filter::UpdateResult::kReinitialized;
       if (e.update == filter::UpdateResult::kGated) ++stats_.gated;
       if (accepted) {
-        // Validated: redundancy, no exclusion, motion known (bearings moved to t_ref) and a
-        // fix the running filter accepted (a first fix after (re-)initialisation is degraded).
         // Validated: redundancy, no exclusion, bearings brought to t_fix (by the known motion,
-        // or each by its own fitted line), and the output carried to t_ref by a velocity known
-        // well enough: the filter's after this fix (at cold start, from this fix and the last).
+        // or each by its own fitted line), the output carried to t_ref by a velocity known well
+        // enough (the filter's after this fix), and a fix the running filter accepted (a first
+        // fix after (re-)initialisation is degraded).
         const bool at_t_fix = !config_.motion_compensation || motion_known ||
                               (fitted == static_cast<int>(fused_.size()));
         const bool redundant = est.dof > 0 && est.excluded.empty() && !est.ambiguous && at_t_fix;
