@@ -101,6 +101,28 @@ void propagate(const FilterConfig& c, double dt, FilterState* s) {
 
 double seconds(std::int64_t dt_ns) { return static_cast<double>(dt_ns) * 1e-9; }
 
+// The Kalman correction of a 6-row linear measurement h of the error state (pht = P h^T, the
+// innovation y and its covariance's factor s_llt = LLT(h P h^T + noise)): Joseph-form covariance,
+// the error injected into the state, and the attitude error re-expressed about the corrected
+// attitude, e_new = Jr(dtheta) e.
+void correct(const Mat6x12& h, const Mat12x6& pht, const Mat6& noise, const Eigen::LLT<Mat6>& s_llt,
+             const Vec6& y, FilterState* s) {
+  const Mat12x6 k = s_llt.solve(pht.transpose()).transpose();
+  const Vec12 dx = k * y;
+  const Mat12 ikh = Mat12::Identity() - k * h;
+  Mat12 p = ikh * s->covariance * ikh.transpose() + k * noise * k.transpose();
+  s->pose.position_m += dx.segment<3>(kP);
+  s->velocity_world_mps += dx.segment<3>(kV);
+  const Vec3 dtheta = dx.segment<3>(kTheta);
+  s->pose.R_world_body =
+      Eigen::Quaterniond(s->pose.R_world_body * so3_exp(dtheta)).normalized().toRotationMatrix();
+  s->angular_rate_body_rps += dx.segment<3>(kOmega);
+  const Mat3 g = so3_right_jacobian(dtheta);
+  p.middleRows<3>(kTheta) = g * p.middleRows<3>(kTheta);
+  p.middleCols<3>(kTheta) = p.middleCols<3>(kTheta) * g.transpose();
+  s->covariance = 0.5 * (p + p.transpose());
+}
+
 bool is_rotation(const Mat3& r) {
   return (r.transpose() * r - Mat3::Identity()).cwiseAbs().maxCoeff() < 1e-6 && r.determinant() > 0;
 }
@@ -221,21 +243,7 @@ void PoseFilter::fuse_motion(const PoseMeasurement& m, FilterState* s) const noe
   const Eigen::LLT<Mat6> s_llt(h * pht + noise);
   if (s_llt.info() != Eigen::Success) return;
   if (!(y.dot(s_llt.solve(y)) <= gate_threshold_)) return;
-  const Mat12x6 k = s_llt.solve(pht.transpose()).transpose();
-  const Vec12 dx = k * y;
-  const Mat12 ikh = Mat12::Identity() - k * h;
-  const Mat12 p = ikh * s->covariance * ikh.transpose() + k * noise * k.transpose();
-  s->pose.position_m += dx.segment<3>(kP);
-  s->velocity_world_mps += dx.segment<3>(kV);
-  const Vec3 dtheta = dx.segment<3>(kTheta);
-  s->pose.R_world_body =
-      Eigen::Quaterniond(s->pose.R_world_body * so3_exp(dtheta)).normalized().toRotationMatrix();
-  s->angular_rate_body_rps += dx.segment<3>(kOmega);
-  Mat12 q = p;
-  const Mat3 g = so3_right_jacobian(dtheta);
-  q.middleRows<3>(kTheta) = g * q.middleRows<3>(kTheta);
-  q.middleCols<3>(kTheta) = q.middleCols<3>(kTheta) * g.transpose();
-  s->covariance = 0.5 * (q + q.transpose());
+  correct(h, pht, noise, s_llt, y, s);
 }
 
 UpdateResult PoseFilter::update(const PoseMeasurement& m) noexcept {
@@ -293,22 +301,7 @@ UpdateResult PoseFilter::update(const PoseMeasurement& m) noexcept {
     return UpdateResult::kGated;
   }
 
-  const Mat12x6 k = s_llt.solve(pht.transpose()).transpose();
-  const Vec12 dx = k * y;
-  const Mat12 ikh = Mat12::Identity() - k * h;
-  Mat12 p = ikh * s.covariance * ikh.transpose() + k * noise * k.transpose();
-
-  s.pose.position_m += dx.segment<3>(kP);
-  s.velocity_world_mps += dx.segment<3>(kV);
-  const Vec3 dtheta = dx.segment<3>(kTheta);
-  s.pose.R_world_body =
-      Eigen::Quaterniond(s.pose.R_world_body * so3_exp(dtheta)).normalized().toRotationMatrix();
-  s.angular_rate_body_rps += dx.segment<3>(kOmega);
-  // The remaining attitude error is now about the corrected attitude: e_new = Jr(dtheta) e.
-  const Mat3 g = so3_right_jacobian(dtheta);
-  p.middleRows<3>(kTheta) = g * p.middleRows<3>(kTheta);
-  p.middleCols<3>(kTheta) = p.middleCols<3>(kTheta) * g.transpose();
-  s.covariance = 0.5 * (p + p.transpose());
+  correct(h, pht, noise, s_llt, y, &s);
   if (m.has_motion) fuse_motion(m, &s);
   s.t_ns = m.t_ns;
   s.age_s = 0;
