@@ -4,7 +4,8 @@ garbage written into the port while it streams, and configurations it must refus
 Needs the built lpsd (the lps_bin fixture) and gpsd (`make deps`).
 
 The issue asks for gpsd's TPV within 1 cm of the truth; lpsd's validated fixes are not there
-yet (RMS 0.5 cm, the largest 1.2-1.7 cm in a run of the first 10 s; 5.5 cm once in CI before the
+yet (RMS 0.41-0.47 cm, the largest 1.0-1.2 cm in a run of the first 10 s, where the pass's
+geometry is weakest along track: docs/lpsd.md "Bearing sigma"; 5.5 cm once in CI before the
 motion's error went into the bearings' covariance: docs/lpsd.md "Pipeline"), so the gpsd test
 asserts the benchmark target (RMS <= 2 cm) and a 5 cm bound on every RTK-fixed TPV, and prints
 the maximum.
@@ -299,7 +300,11 @@ def att_headings(run: GpsdRun) -> dict[int, float]:
 
 
 def test_gpsd_reports_lpsds_fix(gpsd_run):
-    drivers = [r.get("driver") for r in gpsd_run.reports if r["class"] == "DEVICE"]
+    # gpsd (-n) may identify the driver before our client connects: then it is in the DEVICES
+    # list answering ?WATCH, not in a DEVICE notification.
+    drivers = [r.get("driver") for r in gpsd_run.reports if r["class"] == "DEVICE"] + [
+        d.get("driver") for r in gpsd_run.reports if r["class"] == "DEVICES" for d in r["devices"]
+    ]
     assert "NMEA0183" in drivers, gpsd_run.reports[:5]
     ggas = {}
     for s in gpsd_run.nmea:
