@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import statistics
 import subprocess
 import tempfile
@@ -76,7 +77,10 @@ def config(path: Path, scen: Path, extra: str = "", sigma_deg: float | None = No
     text = text.replace("scenario: ../../tests/scenarios/default.yaml", f"scenario: {scen}")
     text = text.replace("pace: realtime", "pace: asap")
     if sigma_deg is not None:
-        text = text.replace("min_bearing_sigma_deg: 0.003", f"min_bearing_sigma_deg: {sigma_deg}")
+        text, n = re.subn(
+            r"min_bearing_sigma_deg: \S+", f"min_bearing_sigma_deg: {sigma_deg}", text
+        )
+        assert n == 1, "default.yaml no longer sets resection.min_bearing_sigma_deg"
     path.write_text(text + extra)
 
 

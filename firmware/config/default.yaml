@@ -31,11 +31,13 @@ source:
 resection:
   half_space: none
   false_alarm_probability: 1.0e-3
-  # The floor covers what the bearing model leaves out (centroid bias near saturation, the
-  # tracker's smoothing). 0.003 was needed while the motion that carries bearings to the fix's
-  # time was not in their covariance (mean chi2/dof 1.15-1.5 at 0.0011); with it, 0.0015 gives
-  # the same validated epochs and a horizontal sigma closer to the error (docs/lpsd.md).
-  min_bearing_sigma_deg: 0.0015
+  # A beacon's bearings of one epoch are fused with their centroids' sigmas, scaled by 1.5 (the
+  # fits share the tracker's background patch, so their errors are correlated: measured 1.3-1.6x
+  # on this pass), plus 0.0002 deg in quadrature for bias no fit sees (docs/lpsd.md "Bearing
+  # sigma"). The old floor of 0.0015 deg weighted a bright beacon at 90 m (6e-6 rad) like one at
+  # 200 m (2e-5 rad).
+  min_bearing_sigma_deg: 0.0002
+  fused_sigma_scale: 1.5
   # A beacon missing from an epoch (blink, SBR < 1 at 200-270 m) contributes its bearings of the
   # last 0.2 s, motion-compensated, while the filter knows the motion that carries them
   # (carry_over_max_motion_ratio); with this filter's rate sigma they are left out (docs/lpsd.md).

@@ -247,8 +247,8 @@ LpsdConfig parse_config(const std::string& yaml_text, const std::string& source,
   if (const YAML::Node s = root["resection"]) {
     r.check_map(s, "resection",
                 {"false_alarm_probability", "missed_detection_probability", "half_space",
-                 "exclusion", "min_bearing_sigma_deg", "motion_compensation", "carry_over_s",
-                 "carry_over_max_motion_ratio"});
+                 "exclusion", "min_bearing_sigma_deg", "fused_sigma_scale", "motion_compensation",
+                 "carry_over_s", "carry_over_max_motion_ratio"});
     if (s["false_alarm_probability"])
       c.estimator.false_alarm_probability =
           r.number(s["false_alarm_probability"], "resection.false_alarm_probability", 1e-9, 0.5);
@@ -267,6 +267,8 @@ LpsdConfig parse_config(const std::string& yaml_text, const std::string& source,
     if (s["min_bearing_sigma_deg"])
       c.min_bearing_sigma_deg =
           r.number(s["min_bearing_sigma_deg"], "resection.min_bearing_sigma_deg", 1e-6, 10);
+    if (s["fused_sigma_scale"])
+      c.fused_sigma_scale = r.number(s["fused_sigma_scale"], "resection.fused_sigma_scale", 1, 100);
     if (s["motion_compensation"])
       c.motion_compensation = r.boolean(s["motion_compensation"], "resection.motion_compensation");
     if (s["carry_over_s"])

@@ -77,7 +77,8 @@ struct LpsdConfig {
   DetectionConfig detection;
   BeaconTiming beacons;
   resect::EstimatorOptions estimator;
-  double min_bearing_sigma_deg = 0.0011;
+  double min_bearing_sigma_deg = 0.0002;  // added in quadrature to a fused bearing's sigma
+  double fused_sigma_scale = 1.5;         // on the fused bearing's sigma from its centroids'
   bool motion_compensation = true;
   double carry_over_s = 0;  // a beacon missing from an epoch: its bearings this recent are reused
   // ... while the motion that carries them adds at most this many times their own sigma

@@ -275,6 +275,7 @@ Daemon::Daemon(const DaemonOptions& options) : options_(options) {
   pc.filter = config_.filter;
   pc.filter.keep_motion_on_reinit = true;  // lpsd compensates motion with it (docs: pose filter)
   pc.min_bearing_sigma_rad = config_.min_bearing_sigma_deg * M_PI / 180.0;
+  pc.fused_sigma_scale = config_.fused_sigma_scale;
   pc.motion_compensation = config_.motion_compensation;
   pc.camera_indices = camera_indices_;
   pc.carry_over_ns = static_cast<std::int64_t>(std::llround(config_.carry_over_s * 1e9));

@@ -400,6 +400,7 @@ void Pipeline::close_epoch(const source::FrameView& frame) noexcept {
   // The filter takes fixes in time order: never before the last one.
   if (filter_.initialized())
     t_fix_ns = std::min(e.t_ref_ns, std::max(t_fix_ns, filter_.last_fix_t_ns() + 1'000'000));
+  e.t_fix_ns = record_count_ > 0 ? t_fix_ns : 0;
   const resect::Mat3 Pvv =
       motion ? resect::Mat3(motion->covariance.block<3, 3>(3, 3)) : resect::Mat3::Zero();
   const resect::Mat3 Pww =
@@ -550,16 +551,24 @@ void Pipeline::close_epoch(const source::FrameView& frame) noexcept {
     o.beacon_world_m = mb.position_m;
     o.bearing_body = (mean + B.transpose() * delta).normalized();
     o.origin_body_m = a.origin / a.n;
-    // Floor the fused sigma: cap the information's eigenvalues at 1 / floor^2.
-    // Uncompensated (motion not yet known): the vehicle's unknown motion within the epoch smears
-    // the bearings; the cold-start floor covers it.
-    const double floor_rad =
-        !cold ? config_.min_bearing_sigma_rad
-              : std::max(config_.min_bearing_sigma_rad, line_fit ? config_.cold_start_fit_sigma_rad
-                                                                 : config_.cold_start_sigma_rad);
-    const double cap = 1.0 / (floor_rad * floor_rad);
+    // The fused covariance: the centroids' own, scaled by fused_sigma_scale (successive fits share
+    // the tracker's background patch, so their errors are not independent and N of them are
+    // worth fewer), plus min_bearing_sigma_rad^2 for what no fit sees (centroid bias near
+    // saturation, calibration), in each eigen-direction. Uncompensated (motion not yet known):
+    // the vehicle's unknown motion within the epoch smears the bearings; the cold-start floor
+    // caps the information instead.
     Eigen::SelfAdjointEigenSolver<resect::Mat2> es(info);
-    resect::Vec2 ev = es.eigenvalues().cwiseMin(cap).cwiseMax(1e-6);
+    resect::Vec2 ev = es.eigenvalues().cwiseMax(1e-6);
+    if (cold) {
+      const double floor_rad =
+          std::max(config_.min_bearing_sigma_rad,
+                   line_fit ? config_.cold_start_fit_sigma_rad : config_.cold_start_sigma_rad);
+      ev = ev.cwiseMin(1.0 / (floor_rad * floor_rad));
+    } else {
+      const double k2 = config_.fused_sigma_scale * config_.fused_sigma_scale;
+      const double f2 = config_.min_bearing_sigma_rad * config_.min_bearing_sigma_rad;
+      for (int j = 0; j < 2; ++j) ev(j) = 1.0 / (k2 / ev(j) + f2);
+    }
     resect::Mat2 info_c = es.eigenvectors() * ev.asDiagonal() * es.eigenvectors().transpose();
     // The motion that moved the bearings is itself uncertain: a velocity error dv moves a bearing
     // taken dt from t_fix by B R^T dv dt / range, a rate error dw turns it by B [u]x dw dt. In the

@@ -12,7 +12,8 @@
 // velocity and body rate — the rolling-shutter and motion compensation: the beacon's point in the
 // body frame at t_fix is E (o + r u) + R^T v dt, E = exp([omega] dt), r the predicted range — then
 // the bearings of one beacon are fused in its tangent plane (information-weighted; information
-// adds) into one observation, floored at min_bearing_sigma_rad, plus the error the uncertain
+// adds) into one observation, its sigma scaled by fused_sigma_scale and min_bearing_sigma_rad added
+// in quadrature, plus the error the uncertain
 // motion adds at the beacon's mean time about t_fix (velocity always, rate for a carried beacon).
 // The fix is stamped at t_fix; the filter carries it to t_ref. A beacon with no bearing in an
 // epoch is represented by its bearings of the last carry_over_ns (compensated the same way) while
@@ -79,8 +80,12 @@ struct PipelineConfig {
   std::int64_t epoch_period_ns = 100'000'000;  // 1 / output rate
   resect::EstimatorOptions estimator;
   filter::FilterConfig filter;
-  double min_bearing_sigma_rad = 2e-5;  // floor of a fused bearing's sigma (0.0011 deg)
-  double pixel_sigma_floor_px = 0.02;   // floor of one centroid's sigma
+  // A fused bearing's covariance: fused_sigma_scale^2 times what its centroids' sigmas give (their
+  // errors are correlated through the tracker's background patch: 1.3-1.6x on the default pass,
+  // docs/lpsd.md "Bearing sigma"), plus min_bearing_sigma_rad^2 (bias no fit sees).
+  double fused_sigma_scale = 1.5;
+  double min_bearing_sigma_rad = 3.5e-6;  // 0.0002 deg, added in quadrature
+  double pixel_sigma_floor_px = 0.02;     // floor of one centroid's sigma
   bool motion_compensation = true;
   // A beacon with no bearing in an epoch: its bearings of the previous epochs not older than
   // this (before t_ref) are compensated to t_ref and used instead (0: off).
@@ -120,6 +125,7 @@ struct EpochResult {
   std::int64_t t_ref_ns = 0;  // sensor time the output describes: a UTC multiple of the period
   std::int64_t utc_ns = 0;    // t_ref in UTC: exactly a multiple of the epoch period
   std::int64_t frame_timestamp_ns = 0;  // the closing frame's timestamp (latency reference)
+  std::int64_t t_fix_ns = 0;  // sensor time of the fix: its own bearings' mean (0: no bearings)
   nmea::Integrity integrity = nmea::Integrity::kNoFix;
   std::optional<filter::FilterState> state;  // the output state (absent without a fix)
   resect::Status resection = resect::Status::kTooFewBeacons;
@@ -179,6 +185,9 @@ class Pipeline {
     return fronts_.at(source_index).last;
   }
   std::size_t camera_of(std::size_t source_index) const { return fronts_.at(source_index).camera; }
+  // The epoch's fused bearings, one per beacon, at epoch().t_fix_ns (what the resection was
+  // given; valid until the next process()).
+  std::span<const resect::Observation> fused() const { return fused_; }
   const PipelineConfig& config() const { return config_; }
   // The drift monitor, indexed by rig camera (nullptr when drift.enabled is false).
   const drift::DriftMonitor* drift() const { return drift_.get(); }

@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -29,6 +30,9 @@ struct PipelineRun {
   std::vector<std::int64_t> utc_ns;  // of every epoch closed, in order
   int first_fix_epoch = -1;          // the first epoch with a state (the filter's first fix)
   int first_validated_epoch = -1;
+  // Each fused bearing of a validated epoch against the truth at its fix's time, whitened by its
+  // square-root information: per beacon ID, the sum of |z|^2 (two tangent axes) and the count.
+  std::map<std::uint32_t, std::pair<double, int>> bearing_z2;
 };
 
 struct RunOptions {
@@ -63,6 +67,7 @@ PipelineRun run_default(double seconds, RunOptions opt) {
   pc.estimator = cfg.estimator;
   pc.filter = cfg.filter;
   pc.min_bearing_sigma_rad = cfg.min_bearing_sigma_deg * M_PI / 180;
+  pc.fused_sigma_scale = cfg.fused_sigma_scale;
   pc.motion_compensation = opt.compensate;
   pc.carry_over_ns = static_cast<std::int64_t>(cfg.carry_over_s * 1e9);
   pc.max_carried_motion_ratio = cfg.carry_over_max_motion_ratio;
@@ -106,6 +111,19 @@ PipelineRun run_default(double seconds, RunOptions opt) {
     if (r.first_fix_epoch < 0) r.first_fix_epoch = r.epochs - 1;
     if (e.integrity != nmea::Integrity::kValidated) continue;
     if (r.first_validated_epoch < 0) r.first_validated_epoch = r.epochs - 1;
+    const resect::Pose at_fix =
+        truth.body_pose(1e-9 * static_cast<double>(e.t_fix_ns - s.start_time_ns));
+    for (const resect::Observation& o : p.fused()) {
+      const resect::Vec3 u =
+          (at_fix.R_world_body.transpose() * (o.beacon_world_m - at_fix.position_m) -
+           o.origin_body_m)
+              .normalized();
+      const resect::Vec2 z =
+          o.sqrt_info * (resect::tangent_basis(o.bearing_body.normalized()) * (u - o.bearing_body));
+      auto& [sum, n] = r.bearing_z2[o.id];
+      sum += z.squaredNorm();
+      ++n;
+    }
     EXPECT_GE(e.beacons_used, 4) << "validated needs redundancy";
     const resect::Pose t =
         truth.body_pose(1e-9 * static_cast<double>(e.t_ref_ns - s.start_time_ns));
@@ -140,6 +158,29 @@ TEST(Pipeline, DefaultScenarioGivesValidatedCentimetreFixes) {
       "validated horizontal RMS %.2f cm, max %.2f cm (%.2f sigma), heading max %.4f deg\n",
       r.epochs, r.validated, r.degraded, r.coasting, r.no_fix, 100 * rms,
       100 * r.max_validated_h_err_m, r.max_validated_h_err_over_sigma, r.max_heading_err_deg);
+}
+
+// A fused bearing's sigma is its error's: the bearings of one beacon in one epoch, fused with their
+// centroids' sigmas scaled for their correlation (fused_sigma_scale) plus a small systematic
+// sigma, against the truth. With the old floor of 0.0015 deg on every fused bearing the bright
+// beacons at 20-90 m (real error ~6e-6 rad) came out at 0.2-0.25 of their sigma and the faint ones
+// at 300-370 m at 1.2-1.7; without the scale (fits taken as independent) the beacons at 100-200 m
+// come out at 1.23-1.29 (docs/lpsd.md "Bearing sigma").
+TEST(Pipeline, AFusedBearingsSigmaIsItsError) {
+  const PipelineRun r = run_default(8.0, {});
+  int beacons = 0;
+  for (const auto& [id, acc] : r.bearing_z2) {
+    const auto& [sum, n] = acc;
+    if (n < 20) continue;
+    ++beacons;
+    const double rms = std::sqrt(sum / (2.0 * n));  // per tangent axis
+    EXPECT_GT(rms, 0.35) << "beacon " << id << ": a fused sigma far above its error (" << n
+                         << " epochs)";
+    EXPECT_LT(rms, 1.15) << "beacon " << id << ": a fused sigma below its error (" << n
+                         << " epochs)";
+    std::printf("[ measured ] beacon %u: %d fused bearings, error / sigma rms %.2f\n", id, n, rms);
+  }
+  EXPECT_GE(beacons, 6) << "too few beacons seen through the pass";
 }
 
 // Cold start: before the filter knows the velocity, each beacon's bearings are fitted as a line
