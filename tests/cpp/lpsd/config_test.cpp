@@ -47,6 +47,8 @@ TEST(LpsdConfig, TheShippedDefaultLoads) {
   EXPECT_EQ(c.output.talker, "GN");
   EXPECT_TRUE(c.output.rmc && c.output.vtg && c.output.hdt && c.output.gga && c.output.plps);
   EXPECT_FALSE(c.output.paogi);
+  EXPECT_DOUBLE_EQ(c.fused_sigma_scale, 1.5);
+  EXPECT_DOUBLE_EQ(c.min_bearing_sigma_deg, 0.0002);
 }
 
 TEST(LpsdConfig, RefusesUnknownKeysAndBadValuesByName) {
@@ -70,6 +72,8 @@ TEST(LpsdConfig, RefusesUnknownKeysAndBadValuesByName) {
       {replace(d, "  kind: synthetic", "  kind: replay"), "source.replay': required"},
       {replace(d, "  max_coast_s: 0.5", "  max_coast_s: -1"), "filter.max_coast_s"},
       {replace(d, "  half_space: none", "  half_space: sideways"), "resection.half_space"},
+      {replace(d, "  fused_sigma_scale: 1.5", "  fused_sigma_scale: 0.5"),
+       "resection.fused_sigma_scale"},
       {replace(d, "map:\n  file: default_map.yaml\n", ""), "key 'map': required"},
       {replace(d, "fx: 811.6,", "fx: -1,"), "fx"},
       {replace(d, "      pixel_sigma_px: 0.1\n", "      pixel_sigma_px: 0.1\n      lens: wide\n"),

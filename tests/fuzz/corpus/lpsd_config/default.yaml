@@ -22,7 +22,8 @@ source:
 resection:
   half_space: none
   false_alarm_probability: 1.0e-3
-  min_bearing_sigma_deg: 0.0011
+  min_bearing_sigma_deg: 0.0002
+  fused_sigma_scale: 1.5
 filter:
   max_coast_s: 0.5
 output:
