@@ -12,9 +12,9 @@
 // velocity and body rate — the rolling-shutter and motion compensation: the beacon's point in the
 // body frame at t_fix is E (o + r u) + R^T v dt, E = exp([omega] dt), r the predicted range — then
 // the bearings of one beacon are fused in its tangent plane (information-weighted; information
-// adds) into one observation, its sigma scaled by fused_sigma_scale and min_bearing_sigma_rad added
-// in quadrature, plus the error the uncertain
-// motion adds at the beacon's mean time about t_fix (velocity always, rate for a carried beacon).
+// adds) into one observation, its sigma scaled by fused_sigma_scale with min_bearing_sigma_rad
+// added in quadrature, plus the error the uncertain motion adds at the beacon's mean time about
+// t_fix (velocity always, rate for a carried beacon).
 // The fix is stamped at t_fix; the filter carries it to t_ref. A beacon with no bearing in an
 // epoch is represented by its bearings of the last carry_over_ns (compensated the same way) while
 // that motion error stays within max_carried_motion_ratio of their noise. Until the filter knows
