@@ -79,6 +79,19 @@ void FrameDifferencer::build_threshold_lut() {
 namespace {
 int floor_half(int a) { return a >> 1; }  // arithmetic shift: floor(a / 2)
 int ceil_half(int a) { return -((-a) >> 1); }
+
+// lo[i], hi[i] = min, max of a[i], b[i], c[i]. A function of its own, not inlined, so that its
+// restrict parameters let GCC vectorise it: with six inputs and four outputs in one loop it gave
+// up (more alias checks than it versions for), and inlined it loses the restrict.
+[[gnu::noinline]] void min_max3(const std::uint16_t* __restrict a,
+                                const std::uint16_t* __restrict b,
+                                const std::uint16_t* __restrict c, std::uint16_t* __restrict lo,
+                                std::uint16_t* __restrict hi, int n) noexcept {
+  for (int i = 0; i < n; ++i) {
+    lo[i] = std::min(std::min(a[i], b[i]), c[i]);
+    hi[i] = std::max(std::max(a[i], b[i]), c[i]);
+  }
+}
 }  // namespace
 
 // The block holding full-sensor pixel (px, py) of the current frame: M or the threshold, DN
@@ -192,18 +205,10 @@ void FrameDifferencer::neighbourhood_span(int by, int bx0, int bx1, int oy0, int
   std::uint16_t* __restrict cmin = pmax + (stride_ + 2);
   std::uint16_t* __restrict cmax = cmin + (stride_ + 2);
   {
-    const std::uint16_t* __restrict pu = prev_.data() + index(bx0, up);
-    const std::uint16_t* __restrict pc = prev_.data() + index(bx0, by);
-    const std::uint16_t* __restrict pd = prev_.data() + index(bx0, down);
-    const std::uint16_t* __restrict cu = cur_.data() + index(bx0, up);
-    const std::uint16_t* __restrict cc = cur_.data() + index(bx0, by);
-    const std::uint16_t* __restrict cd = cur_.data() + index(bx0, down);
-    for (int i = 0; i < n; ++i) {
-      pmin[i + 1] = std::min(std::min(pu[i], pc[i]), pd[i]);
-      pmax[i + 1] = std::max(std::max(pu[i], pc[i]), pd[i]);
-      cmin[i + 1] = std::min(std::min(cu[i], cc[i]), cd[i]);
-      cmax[i + 1] = std::max(std::max(cu[i], cc[i]), cd[i]);
-    }
+    min_max3(prev_.data() + index(bx0, up), prev_.data() + index(bx0, by),
+             prev_.data() + index(bx0, down), pmin + 1, pmax + 1, n);
+    min_max3(cur_.data() + index(bx0, up), cur_.data() + index(bx0, by),
+             cur_.data() + index(bx0, down), cmin + 1, cmax + 1, n);
     for (std::uint16_t* v : {pmin, pmax, cmin, cmax}) {
       v[0] = v[1];
       v[n + 1] = v[n];
