@@ -67,8 +67,11 @@ AxisMotion GlobalMotion::estimate(const std::uint32_t* p, const std::uint32_t* q
     if (c[i] < c[best]) best = i;
   }
   // The best shift must be inside the range searched, with finite neighbours.
-  if (best == 0 || best == m - 1 || !std::isfinite(c[best - 1]) || !std::isfinite(c[best]) ||
-      !std::isfinite(c[best + 1]))
+  if (best == 0 || best == m - 1) {
+    out.at_edge = std::isfinite(c[best]);
+    return out;
+  }
+  if (!std::isfinite(c[best - 1]) || !std::isfinite(c[best]) || !std::isfinite(c[best + 1]))
     return out;
   const int best_len = len[best];
   const double a = c[best - 1], b = c[best], d = c[best + 1];
@@ -101,8 +104,14 @@ AxisMotion GlobalMotion::estimate_axis(const Profile& now, const Profile& before
   // Around the last frame's shift: the image's motion changes little from one frame to the next,
   // and a periodic scene (crop rows) has other minima a period away.
   const int k = config_.search_px;
-  const AxisMotion whole = estimate(now.p, before.p, now.n, now.begin, before.begin, predicted - k,
-                                    predicted + k, samples_per_bin);
+  AxisMotion whole = estimate(now.p, before.p, now.n, now.begin, before.begin, predicted - k,
+                              predicted + k, samples_per_bin);
+  // A jolt (a wheel in a rut) can move the image further from the last frame's shift than the
+  // range searched: its best lies on the range's edge. Search twice as far once before giving
+  // up; a frame without an estimate leaves every track behind by the whole jolt.
+  if (!whole.valid && whole.at_edge)
+    whole = estimate(now.p, before.p, now.n, now.begin, before.begin, predicted - 2 * k,
+                     predicted + 2 * k, samples_per_bin);
   if (!whole.valid) return {0, whole.sigma_px, false};
   // Each half of the view on its own (the left and right columns, for either axis) must find the
   // same shift: a chance alignment of glints, or of one beacon with another's light, happens in

@@ -9,7 +9,8 @@
 // shift s within search_px of the last frame's shift (the image's motion changes little from one
 // frame to the next, and a periodic scene, crop rows, has other minima a period away) the
 // mean-removed squared difference of P(x) and Q(x - s)
-// over their overlap is taken (mean removal makes it blind to a uniform brightness change); the
+// over their overlap is taken (mean removal makes it blind to a uniform brightness change; a best
+// shift on the range's edge, a jolt beyond it, repeats the search over twice the range); the
 // best must lie 6 standard deviations of a cost below the median cost (a featureless profile has
 // shallow dips anywhere), and a parabola through the three values around the best shift gives the
 // sub-pixel part. Its standard deviation is sqrt(r / C): r the residual per sample left at the best
@@ -39,9 +40,10 @@ namespace lps::detect {
 
 // One axis' estimate.
 struct AxisMotion {
-  double shift_px = 0;  // image content moved by this many pixels since the previous frame
-  double sigma_px = 0;  // its standard deviation (infinity when unobservable)
-  bool valid = false;   // observable and inside the search range
+  double shift_px = 0;   // image content moved by this many pixels since the previous frame
+  double sigma_px = 0;   // its standard deviation (infinity when unobservable)
+  bool valid = false;    // observable and inside the search range
+  bool at_edge = false;  // not valid: the best shift lay on the searched range's edge
 };
 
 struct FrameMotion {

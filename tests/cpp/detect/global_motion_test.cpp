@@ -104,6 +104,34 @@ TEST(GlobalMotion, GlintsOnAStillFlatSceneAreNoMotion) {
   EXPECT_LE(moved, 3) << "seed 5";
 }
 
+// A jolt: the image moves ~4 px between two frames after a nearly still one, further from the
+// last shift than the search_px (3) range reaches (its edge is 3 px away, so ~2.5 px is found);
+// the best shift on that range's edge sends the search twice as far before giving up. Without it
+// every track was left behind by the jolt (the vibration scenario over 20,000 frames: an identified
+// beacon's track 9 px off its spot for 0.5 s).
+TEST(GlobalMotion, FollowsAJoltBeyondItsSearchRange) {
+  test::SceneConfig c = shaking_scene(7);
+  c.shake_x_px = 0;
+  c.shake_y_px = 4;
+  test::BlinkScene scene(c, book());
+  GlobalMotion gm(c.width, c.height, c.bit_depth, MotionConfig{});
+  const std::uint64_t a = 0, b = 1;
+  gm.update(scene.render(a));
+  const FrameMotion still = gm.update(scene.render(b));
+  ASSERT_TRUE(still.y.valid);
+  const double centre = std::round(still.y.shift_px);  // where the next search is centred
+  std::uint64_t j = b + 1;
+  auto jump = [&](std::uint64_t k) {
+    return scene.shake_y(scene.t_mid(k)) - scene.shake_y(scene.t_mid(b));
+  };
+  while (j < 200 && !(std::abs(jump(j) - centre) > 3.5 && std::abs(jump(j) - centre) < 4.5)) ++j;
+  ASSERT_LT(j, 200u) << "no frame 3.5-4.5 px from frame " << b;
+  const FrameMotion m = gm.update(scene.render(j));
+  ASSERT_TRUE(m.y.valid) << "a " << jump(j) << " px jolt (the search centred on " << centre
+                         << ") gave no estimate";
+  EXPECT_NEAR(m.y.shift_px, jump(j), 0.35);
+}
+
 TEST(GlobalMotion, AWindowChangeGivesNoEstimate) {
   test::SceneConfig c = shaking_scene(6);
   test::BlinkScene scene(c, book());
