@@ -162,10 +162,10 @@ TEST(Pipeline, DefaultScenarioGivesValidatedCentimetreFixes) {
 
 // A fused bearing's sigma is its error's: the bearings of one beacon in one epoch, fused with their
 // centroids' sigmas scaled for their correlation (fused_sigma_scale) plus a small systematic
-// sigma, against the truth. With the old floor of 0.0015 deg on every fused bearing the bright
-// beacons at 20-90 m (real error ~6e-6 rad) came out at 0.2-0.25 of their sigma and the faint ones
-// at 300-370 m at 1.2-1.7; without the scale (fits taken as independent) the beacons at 100-200 m
-// come out at 1.23-1.29 (docs/lpsd.md "Bearing sigma").
+// sigma, against the truth. Run with 0.0015 deg in quadrature and no scale (about the old floor of
+// 0.0015 deg) the bright beacons at 20-90 m (real error ~6e-6 rad) come out at 0.22-0.26 of their
+// sigma; with no scale and no systematic term (fits taken as independent) the beacons at
+// 100-200 m come out at 1.23-1.29 (docs/lpsd.md "Bearing sigma").
 TEST(Pipeline, AFusedBearingsSigmaIsItsError) {
   const PipelineRun r = run_default(8.0, {});
   int beacons = 0;
