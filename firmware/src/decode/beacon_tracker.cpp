@@ -6,6 +6,7 @@
 #include <limits>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 namespace lps::decode {
 
@@ -47,6 +48,8 @@ constexpr double kLostDistancePx = 2.0;  // and the region is this far off
 constexpr double kKnownPositionSigmaPx = 0.25;
 constexpr int kKnownPositionFrames = 4;
 constexpr double kSlowSpotPxPerFrame = 0.05;  // and moves less than this
+// A spot this far from its patch's centre at most, where the view's edge holds the patch in.
+constexpr int kEdgeOffsetPx = 2;
 }  // namespace
 
 BeaconTracker::BeaconTracker(const codebook::ChipDecoder& chips, TrackerConfig config)
@@ -258,9 +261,23 @@ bool mask_outliers(std::array<float, BeaconTracker::kPatch * BeaconTracker::kPat
 
 void BeaconTracker::sample(Track& t, const source::FrameView& f) noexcept {
   const source::Window& w = f.window;
+  if (f.width < kPatch || f.height < kPatch) return;
+  // The patch stays inside the view: a spot within a patch's half of the view's edge (a beacon
+  // at the band's end, or shaken towards it) is sampled off the patch's centre. Beyond that the
+  // spot is (mostly) outside the view.
+  auto in_view = [&](int cx, int cy) {
+    return std::pair{std::clamp(cx, w.x + kHalf, w.x + f.width - 1 - kHalf),
+                     std::clamp(cy, w.y + kHalf, w.y + f.height - 1 - kHalf)};
+  };
+  auto recentre_in_view = [&](double x, double y) {
+    const auto [cx, cy] =
+        in_view(static_cast<int>(std::lround(x)), static_cast<int>(std::lround(y)));
+    if (cx != t.cx || cy != t.cy) recentre(t, cx, cy);
+  };
   {
-    const int vx = t.cx - w.x, vy = t.cy - w.y;
-    if (vx - kHalf < 0 || vy - kHalf < 0 || vx + kHalf >= f.width || vy + kHalf >= f.height) return;
+    const auto [cx, cy] = in_view(t.cx, t.cy);
+    if (std::abs(cx - t.cx) > kEdgeOffsetPx || std::abs(cy - t.cy) > kEdgeOffsetPx) return;
+    if (cx != t.cx || cy != t.cy) recentre(t, cx, cy);
   }
   // Aperture photometry where the spot is now: the 3x3 sum minus the local background from the
   // ring of 16 pixels around it, at the best of the positions around the prediction of the
@@ -276,8 +293,11 @@ void BeaconTracker::sample(Track& t, const source::FrameView& f) noexcept {
     pred_x = t.lit.predict_x(t_view_ns);
     pred_y = t.lit.predict_y(t_view_ns);
   }
-  const int px0 = std::clamp(static_cast<int>(std::lround(pred_x)) - w.x, 3, f.width - 4);
-  const int py0 = std::clamp(static_cast<int>(std::lround(pred_y)) - w.y, 3, f.height - 4);
+  // The aperture's centre: its 3x3 inside the view; the ring is what of it lies inside (16
+  // pixels but within 2 px of the view's edge).
+  const int px0 = std::clamp(static_cast<int>(std::lround(pred_x)) - w.x, 1, f.width - 2);
+  const int py0 = std::clamp(static_cast<int>(std::lround(pred_y)) - w.y, 1, f.height - 2);
+  auto inside = [&](int vx, int vy) { return vx >= 0 && vy >= 0 && vx < f.width && vy < f.height; };
   const int patch_x = t.cx - w.x - kHalf, patch_y = t.cy - w.y - kHalf;  // view coordinates
   // The background of view pixel (vx, vy) (inside the patch).
   auto bg_at = [&](int vx, int vy) {
@@ -287,21 +307,23 @@ void BeaconTracker::sample(Track& t, const source::FrameView& f) noexcept {
   // (Usually the whole patch is known: then only the bounds are checked.)
   const bool complete =
       std::none_of(t.background.begin(), t.background.end(), [](float b) { return std::isnan(b); });
+  // (The patch lies inside the view: pixels of the 5x5 outside the view are not needed.)
   auto covered = [&](int vx, int vy) {
-    if (vx - 2 < patch_x || vy - 2 < patch_y || vx + 2 >= patch_x + kPatch ||
-        vy + 2 >= patch_y + kPatch)
+    const int x0 = std::max(vx - 2, 0), y0 = std::max(vy - 2, 0);
+    const int x1 = std::min(vx + 2, f.width - 1), y1 = std::min(vy + 2, f.height - 1);
+    if (x0 < patch_x || y0 < patch_y || x1 >= patch_x + kPatch || y1 >= patch_y + kPatch)
       return false;
     if (complete) return true;
-    for (int dy = -2; dy <= 2; ++dy) {
-      for (int dx = -2; dx <= 2; ++dx) {
-        if (std::isnan(bg_at(vx + dx, vy + dy))) return false;
+    for (int yy = y0; yy <= y1; ++yy) {
+      for (int xx = x0; xx <= x1; ++xx) {
+        if (std::isnan(bg_at(xx, yy))) return false;
       }
     }
     return true;
   };
   const bool temporal = t.off_count > 0 && shaking_frames_ == 0 && covered(px0, py0);
   float level = -1e30f, ring = 0;
-  int ax = px0, ay = py0;
+  int ax = px0, ay = py0, ring_n = 16;
   // Where the decoded code says the beacon is lit, the search reaches 2 px: what the image
   // motion estimate left of a shaking camera's motion can put the spot beyond 1 px of its
   // prediction, and a lit beacon is the brightest thing there.
@@ -322,30 +344,37 @@ void BeaconTracker::sample(Track& t, const source::FrameView& f) noexcept {
   for (int oy = -reach; oy <= reach; ++oy) {
     for (int ox = -reach; ox <= reach; ++ox) {
       const int cx = px0 + ox, cy = py0 + oy;
+      if (cx < 1 || cy < 1 || cx > f.width - 2 || cy > f.height - 2) continue;
       if (temporal && !covered(cx, cy)) continue;
       float in_sum = 0, ring_sum = 0;
+      int n = 0;
+      const bool whole = cx >= 2 && cy >= 2 && cx + 2 < f.width && cy + 2 < f.height;
       for (int dy = -2; dy <= 2; ++dy) {
+        if (!whole && (cy + dy < 0 || cy + dy >= f.height)) continue;
         const std::uint16_t* row = f.row(cy + dy);
         for (int dx = -2; dx <= 2; ++dx) {
+          if (!whole && (cx + dx < 0 || cx + dx >= f.width)) continue;
           const float v =
               static_cast<float>(row[cx + dx]) - (temporal ? bg_at(cx + dx, cy + dy) : 0.0f);
           if (std::abs(dx) <= 1 && std::abs(dy) <= 1) {
             in_sum += v;
           } else {
             ring_sum += v;
+            ++n;
           }
         }
       }
-      const float l = in_sum - (9.0f / 16.0f) * ring_sum;
+      const float l = in_sum - (9.0f / static_cast<float>(n)) * ring_sum;
       if (l > level) {
         level = l;
         ring = ring_sum;
+        ring_n = n;
         ax = cx;
         ay = cy;
       }
     }
   }
-  // Its noise: 9 pixels plus (9/16)^2 x 16 ring pixels of the local background's variance (the
+  // Its noise: 9 pixels plus (9/n)^2 x n ring pixels of the local background's variance (the
   // background patch's own noise on top when subtracted: an exponential mean of the off frames).
   const detect::NoiseModel& nm = config_.noise;
   float raw_ring = ring;
@@ -353,15 +382,16 @@ void BeaconTracker::sample(Track& t, const source::FrameView& f) noexcept {
     raw_ring = 0;
     for (int dy = -2; dy <= 2; ++dy) {
       for (int dx = -2; dx <= 2; ++dx) {
-        if (std::abs(dx) == 2 || std::abs(dy) == 2) raw_ring += bg_at(ax + dx, ay + dy);
+        if ((std::abs(dx) == 2 || std::abs(dy) == 2) && inside(ax + dx, ay + dy))
+          raw_ring += bg_at(ax + dx, ay + dy);
       }
     }
   }
-  const double ring_bg = std::max(0.0, raw_ring / 16.0 - nm.black_level_dn);
+  const double ring_bg = std::max(0.0, raw_ring / static_cast<double>(ring_n) - nm.black_level_dn);
   const double bg_alpha = t.off_count == 1 ? 1.0 : config_.background_alpha;
   const double bg_noise = temporal ? 1.0 + bg_alpha / (2.0 - bg_alpha) : 1.0;
   const float sigma = static_cast<float>(
-      std::sqrt((9.0 + 81.0 / 16.0) * bg_noise *
+      std::sqrt((9.0 + 81.0 / ring_n) * bg_noise *
                 (nm.dn_per_e * ring_bg + nm.read_noise_dn * nm.read_noise_dn + 1.0 / 12.0)));
   const std::int64_t t_ns = f.row_mid_exposure_ns(ay);
   if (t.count > 0 && t_ns <= t.history[(t.head - 1 + kHistory) % kHistory].t_ns) return;
@@ -388,7 +418,7 @@ void BeaconTracker::sample(Track& t, const source::FrameView& f) noexcept {
   // The motion estimate before this frame's centroid: a spot fit, when there is one, replaces
   // the centroid as this frame's measurement.
   SpotMotion prior = t.lit;
-  const float ring_mean = ring / 16.0f;
+  const float ring_mean = ring / static_cast<float>(ring_n);
   if (on) {
     // The lit position: the background-subtracted intensity centroid of the 3x3 aperture, with
     // its noise (6 of the 9 pixels lie a pixel off each axis; plus a floor for the 3x3
@@ -416,6 +446,9 @@ void BeaconTracker::sample(Track& t, const source::FrameView& f) noexcept {
     // How far the spot was from where this track expected it: beacon-like tracks' misses are
     // the image motion the detector could not see (common_motion).
     if (t.lit.started() && t.flips >= config_.min_flips && innovation_count_ < kMaxTracks) {
+      innovation_beacon_[static_cast<std::size_t>(innovation_count_)] =
+          t.identified && (t.frames_since_fit <= kKnownPositionFrames ||
+                           (shaking_frames_ > 0 && t.code_on_unfit <= 2));
       innovation_x_[static_cast<std::size_t>(innovation_count_)] = static_cast<float>(lx - pred_x);
       innovation_y_[static_cast<std::size_t>(innovation_count_++)] =
           static_cast<float>(ly - pred_y);
@@ -453,12 +486,8 @@ void BeaconTracker::sample(Track& t, const source::FrameView& f) noexcept {
   }
   if (!t.identified) return;
   // Keep the patch on the spot (the fit only follows what lies inside it).
-  if (std::abs(t.lit.x() - t.cx) > 1.5 || std::abs(t.lit.y() - t.cy) > 1.5) {
-    recentre(t, static_cast<int>(std::lround(t.lit.x())), static_cast<int>(std::lround(t.lit.y())));
-    const int nvx = t.cx - w.x, nvy = t.cy - w.y;
-    if (nvx - kHalf < 0 || nvy - kHalf < 0 || nvx + kHalf >= f.width || nvy + kHalf >= f.height)
-      return;
-  }
+  if (std::abs(t.lit.x() - t.cx) > 1.5 || std::abs(t.lit.y() - t.cy) > 1.5)
+    recentre_in_view(t.lit.x(), t.lit.y());
   const int vx = t.cx - w.x, vy = t.cy - w.y;
   if (t.off_count == 0) {
     ++stats_.no_background;
@@ -539,9 +568,7 @@ void BeaconTracker::sample(Track& t, const source::FrameView& f) noexcept {
     o.track = t.serial;
   }
   // Follow a moving spot: re-centre when the fit has moved a pixel from the centre.
-  if (std::abs(x - t.cx) > 1.0 || std::abs(y - t.cy) > 1.0) {
-    recentre(t, static_cast<int>(std::lround(x)), static_cast<int>(std::lround(y)));
-  }
+  if (std::abs(x - t.cx) > 1.0 || std::abs(y - t.cy) > 1.0) recentre_in_view(x, y);
 }
 
 // All beacons move together when the camera turns: the median of this frame's innovations (lit,
@@ -550,25 +577,54 @@ void BeaconTracker::sample(Track& t, const source::FrameView& f) noexcept {
 // tracks that were not lit this frame move by it too, so an off beacon is still under its
 // aperture when it comes back on. Needs two innovations within a pixel of their median.
 void BeaconTracker::common_motion() noexcept {
-  const int n = innovation_count_;
-  if (n < 2) return;
-  auto median = [n](std::array<float, kMaxTracks>& v) {
-    std::nth_element(v.begin(), v.begin() + n / 2, v.begin() + n);
-    return v[static_cast<std::size_t>(n / 2)];
+  // Two estimates: from every beacon-like track, and from the identified beacons alone. The
+  // beacons' tracks follow the beacons' (a field of glints has many beacon-like tracks, and two
+  // of them agreeing by chance must not move a beacon's track); the others follow all.
+  struct Estimate {
+    bool valid = false;
+    float x = 0, y = 0;
   };
-  std::array<float, kMaxTracks> ix = innovation_x_, iy = innovation_y_;
-  const float mx = median(ix), my = median(iy);
-  int agree = 0;
-  for (int i = 0; i < n; ++i) {
-    const auto k = static_cast<std::size_t>(i);
-    if (std::abs(innovation_x_[k] - mx) < 1.0f && std::abs(innovation_y_[k] - my) < 1.0f) ++agree;
-  }
-  if (agree < 2 || (std::abs(mx) < 0.25f && std::abs(my) < 0.25f)) return;
+  auto estimate = [this](bool beacons_only) {
+    std::array<float, kMaxTracks> ix{}, iy{};
+    int n = 0;
+    for (int i = 0; i < innovation_count_; ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      if (beacons_only && !innovation_beacon_[k]) continue;
+      ix[static_cast<std::size_t>(n)] = innovation_x_[k];
+      iy[static_cast<std::size_t>(n++)] = innovation_y_[k];
+    }
+    Estimate e;
+    if (n < 1) return e;
+    auto median = [n](std::array<float, kMaxTracks> v) {
+      std::nth_element(v.begin(), v.begin() + n / 2, v.begin() + n);
+      return v[static_cast<std::size_t>(n / 2)];
+    };
+    e.x = median(ix);
+    e.y = median(iy);
+    int agree = 0;
+    for (int i = 0; i < n; ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      if (std::abs(ix[k] - e.x) < 1.0f && std::abs(iy[k] - e.y) < 1.0f) ++agree;
+    }
+    // One lit track alone moves the others only while the camera shakes (a turn of the camera
+    // moves every beacon alike; driving moves a near beacon faster than a far one) and when it
+    // is an identified beacon fitted in the last few frames (not a glint): on a camera shaking
+    // across an axis without features, the only beacon lit while the others sit through a dark
+    // run is all there is to follow (vibration, 10^5 frames, two beacons in view: a track was
+    // left 3 px behind its spot for 7 frames).
+    const bool one_beacon = n == 1 && beacons_only && shaking_frames_ > 0;
+    e.valid = (agree >= 2 || one_beacon) && (std::abs(e.x) >= 0.25f || std::abs(e.y) >= 0.25f);
+    return e;
+  };
+  if (innovation_count_ < 1) return;
+  const Estimate all = estimate(false), beacons = estimate(true);
   for (Track& t : tracks_) {
     if (!t.active || t.lit_this_frame || !t.lit.started()) continue;
-    t.lit.move(mx, my);
-    t.x += mx;
-    t.y += my;
+    const Estimate& e = t.identified ? beacons : all;
+    if (!e.valid) continue;
+    t.lit.move(e.x, e.y);
+    t.x += e.x;
+    t.y += e.y;
   }
 }
 

@@ -214,6 +214,7 @@ class BeaconTracker {
   };
   std::vector<Pair> pairs_;
   std::array<float, kMaxTracks> innovation_x_{}, innovation_y_{};
+  std::array<bool, kMaxTracks> innovation_beacon_{};  // from an identified, recently fitted track
   int innovation_count_ = 0;
   int shaking_frames_ = 0;  // > 0: the image moved by more than kShakingPx lately
   std::vector<std::uint8_t> region_used_;

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <map>
@@ -204,6 +205,46 @@ TEST(BeaconTracker, AShakingCameraStillDecodes) {
   EXPECT_LT(off.right, on.right / 4);  // the comparison: the shaking is what defeats it
 }
 
+// Shaking across an axis the image has no features on (the horizon fixes y, nothing fixes x:
+// +-3 px at 12 Hz, up to 0.8 px a frame): while one beacon sits through a dark run of its code,
+// the other's lit spot is all that shows the shake, and it alone moves the dark one's track, so
+// the dark one is found where it is when it comes back on (without that: 93 % and 86 % of the
+// lit frames). At +-4 px the tracks lose their spots either way.
+TEST(BeaconTracker, OneLitBeaconCarriesTheOthersThroughAFeaturelessShake) {
+  test::SceneConfig c = test::shaken_horizon(43, 0);
+  c.shake_start_s = 1.5;  // identified first on a still camera (frame 150)
+  test::BlinkScene scene(c, book());
+  scene.spots.push_back({.id = 12, .x = 60.3, .y = 52.6, .signal_e = 8000});
+  scene.spots.push_back(
+      {.id = 900, .x = 250.7, .y = 49.2, .signal_e = 8000, .clock_offset_s = 0.1});
+  Pipeline p(c);
+  std::array<int, 2> lit{}, seen{}, first{-1, -1};
+  int wrong = 0;
+  for (int i = 0; i < 1500; ++i) {
+    const auto k = static_cast<std::uint64_t>(i);
+    const auto obs = p.step(scene.render(k));
+    const double ox = scene.shake_x(scene.t_mid(k)), oy = scene.shake_y(scene.t_mid(k));
+    for (std::size_t b = 0; b < 2; ++b) {
+      const test::Spot& s = scene.spots[b];
+      bool here = false;
+      for (const Observation& o : obs)
+        here = here || (o.id == s.id && std::hypot(o.x - (s.x + ox), o.y - (s.y + oy)) < 0.5);
+      if (here && first[b] < 0) first[b] = i;
+      if (first[0] >= 0 && first[1] >= 0 && scene.truth_on()[b] >= 0.999) {
+        ++lit[b];
+        seen[b] += here;
+      }
+    }
+    for (const Observation& o : obs) wrong += o.id != 12 && o.id != 900;
+  }
+  std::printf("featureless shake: %d of %d and %d of %d lit frames observed\n", seen[0], lit[0],
+              seen[1], lit[1]);
+  EXPECT_EQ(wrong, 0) << "seed 43";
+  ASSERT_GE(first[0], 0) << "seed 43";
+  ASSERT_GE(first[1], 0) << "seed 43";
+  for (std::size_t b = 0; b < 2; ++b) EXPECT_GE(seen[b], lit[b] * 98 / 100) << "seed 43, " << b;
+}
+
 // Scintillation (log-normal gain per frame, sigma of ln 0.58: index 0.4 at 200 m) fades a beacon to
 // a fifth of its level and peaks it at four times: once identified, the decoded code says which
 // frames are lit, and those are observed, fades and peaks alike.
@@ -313,6 +354,53 @@ TEST(BeaconTracker, CentroidRmseWithinTheBound) {
     if (signal > 10000) {
       EXPECT_LT(rmse, 0.05);
     }
+  }
+}
+
+// Beacons 1.3-1.7 px from the view's edges (a band's end, the first and last rows): the 7 x 7
+// patch stays inside the view with the spot off its centre, so they are identified and their
+// lit frames fitted like any other (a patch centred on the spot would reach past the edge).
+TEST(BeaconTracker, BeaconsBesideTheViewsEdgesAreObserved) {
+  test::SceneConfig c;
+  c.width = 64;
+  c.height = 48;
+  c.seed = 71;
+  test::BlinkScene scene(c, book());
+  scene.spots.push_back({.id = 21, .x = 61.6, .y = 20.3, .signal_e = 6000});
+  scene.spots.push_back({.id = 22, .x = 1.7, .y = 30.4, .signal_e = 6000, .clock_offset_s = 0.1});
+  scene.spots.push_back({.id = 23, .x = 30.2, .y = 45.6, .signal_e = 6000, .clock_offset_s = 0.2});
+  Pipeline p(c);
+  std::array<int, 3> lit{}, seen{}, first{-1, -1, -1};
+  std::array<double, 3> max_error{};
+  int wrong = 0;
+  for (int i = 0; i < 900; ++i) {
+    const auto obs = p.step(scene.render(static_cast<std::uint64_t>(i)));
+    for (std::size_t k = 0; k < 3; ++k) {
+      const test::Spot& s = scene.spots[k];
+      bool here = false;
+      for (const Observation& o : obs) {
+        if (o.id != s.id) continue;
+        here = true;
+        max_error[k] = std::max(max_error[k], std::hypot(o.x - s.x, o.y - s.y));
+      }
+      if (here && first[k] < 0) first[k] = i;
+      if (first[k] >= 0 && scene.truth_on()[k] >= 0.999) {
+        ++lit[k];
+        seen[k] += here;
+      }
+    }
+    for (const Observation& o : obs) wrong += o.id < 21 || o.id > 23;
+  }
+  EXPECT_EQ(wrong, 0) << "seed 71";
+  for (std::size_t k = 0; k < 3; ++k) {
+    std::printf(
+        "beacon at (%.1f, %.1f): first observed at frame %d, then %d of %d lit frames, largest "
+        "error %.3f px\n",
+        scene.spots[k].x, scene.spots[k].y, first[k], seen[k], lit[k], max_error[k]);
+    EXPECT_GE(first[k], 0) << "seed 71, beacon " << k;
+    EXPECT_LE(first[k], 150) << "seed 71, beacon " << k;
+    EXPECT_GE(seen[k], lit[k] * 98 / 100) << "seed 71, beacon " << k;
+    EXPECT_LT(max_error[k], 0.2) << "seed 71, beacon " << k;
   }
 }
 

@@ -58,8 +58,9 @@ struct SceneConfig {
   std::int64_t line_time_ns = 0;
   std::uint64_t seed = 1;
   // The camera shakes: image offset (shake_x_px sin(2 pi shake_hz t), shake_y_px sin(2 pi
-  // shake_hz t + 1)) at mid-exposure.
-  double shake_x_px = 0, shake_y_px = 0, shake_hz = 12;
+  // shake_hz t + 1)) at mid-exposure, t counted from shake_start_s (still before it; frame 0 is
+  // at t = 1 s).
+  double shake_x_px = 0, shake_y_px = 0, shake_hz = 12, shake_start_s = 0;
   double horizon_y = -1;  // > 0: above this row (at rest) the sky adds sky_extra_e
   double sky_extra_e = 0;
   // +- amplitude of a smooth pattern that moves with the image (periods 13-29 px: detail at the
@@ -107,9 +108,13 @@ class BlinkScene {
   }
 
   // The image offset of the shaking camera at time t (seconds), pixels.
-  double shake_x(double t) const { return c_.shake_x_px * std::sin(2 * M_PI * c_.shake_hz * t); }
+  double shake_x(double t) const {
+    const double s = std::max(t - c_.shake_start_s, 0.0);
+    return c_.shake_x_px * std::sin(2 * M_PI * c_.shake_hz * s);
+  }
   double shake_y(double t) const {
-    return c_.shake_y_px * std::sin(2 * M_PI * c_.shake_hz * t + 1.0);
+    const double s = std::max(t - c_.shake_start_s, 0.0);
+    return c_.shake_y_px * std::sin(2 * M_PI * c_.shake_hz * s + 1.0);
   }
   // Mid-exposure time of frame `index`, seconds.
   double t_mid(std::uint64_t index) const {
