@@ -33,7 +33,7 @@ constexpr double kCodeEdgeMargin = 0.05;  // chips kept clear of an exposure's e
 constexpr double kMaxFitChi2 = 4.0;
 // A glint beside the spot: this many sigma above the fit, at most this many pixels.
 constexpr double kOutlierSigma = 5.0;
-constexpr int kMaxOutliers = 6;
+constexpr int kMaxOutliers = 16;
 // The lit position's measurement noise: the 3x3 centroid's bias floor and its largest sigma; a
 // region's coarse centroid; while the camera shakes, the image motion the estimate left (up to
 // a pixel a frame) is noise to the spot's own smooth motion.
@@ -133,8 +133,8 @@ bool BeaconTracker::off_level(const Track& t, int n, float* off, float* upper) n
 // On / off by the level's significance above the off level, z = (level - off) / sigma (sigma from
 // the noise model): on when well above noise and not a deep fade of the usual on level, off when
 // within noise. Frames in between (an exposure straddling a transition, a deep fade) are neither.
-bool BeaconTracker::classify(const Track& t, float level, float sigma, CodeState code,
-                             bool* on) noexcept {
+bool BeaconTracker::classify(const Track& t, float level, float sigma, CodeState code, bool* on,
+                             bool* glint) noexcept {
   const int n = std::min(t.count, static_cast<int>(frames_.period_ns() / frame_ns_));
   float off = 0, upper = 0;
   if (!off_level(t, n, &off, &upper)) return false;
@@ -146,7 +146,10 @@ bool BeaconTracker::classify(const Track& t, float level, float sigma, CodeState
   // a scintillation peak of several times the usual level.
   const float glint_factor = code == CodeState::kOn ? kCodeOnGlintFactor : kGlintFactor;
   // Far brighter than this track's usual on level once that is established: a glint on top.
-  if (t.identified && z_upper > 8.0f && z > glint_factor * z_upper) return false;
+  if (t.identified && z_upper > 8.0f && z > glint_factor * z_upper) {
+    *glint = true;
+    return false;
+  }
   // Where the code is known, it decides which state a frame can be in: a faded on frame is not
   // an off frame (its light must not enter the background), a bright off frame is a glint.
   if (code == CodeState::kOn) {
@@ -374,22 +377,66 @@ void BeaconTracker::sample(Track& t, const source::FrameView& f) noexcept {
       }
     }
   }
-  // Its noise: 9 pixels plus (9/n)^2 x n ring pixels of the local background's variance (the
-  // background patch's own noise on top when subtracted: an exponential mean of the off frames).
   const detect::NoiseModel& nm = config_.noise;
-  float raw_ring = ring;
-  if (temporal) {
-    raw_ring = 0;
+  const double bg_alpha = t.off_count == 1 ? 1.0 : config_.background_alpha;
+  const double bg_noise = temporal ? 1.0 + bg_alpha / (2.0 - bg_alpha) : 1.0;
+  // A glint in the ring (a few pixels far above the rest for one frame) would take the level
+  // down by its light / n, and a lit frame would read as dark: ring pixels more than 5 sigma
+  // above the ring's median leave it. (A spot centred in the aperture puts under 1 % of its
+  // light in a ring pixel.)
+  if (t.identified && level > -1e29f) {
+    std::array<float, 16> values{}, raw{};
+    int m = 0;
     for (int dy = -2; dy <= 2; ++dy) {
       for (int dx = -2; dx <= 2; ++dx) {
-        if ((std::abs(dx) == 2 || std::abs(dy) == 2) && inside(ax + dx, ay + dy))
+        if ((std::abs(dx) != 2 && std::abs(dy) != 2) || !inside(ax + dx, ay + dy)) continue;
+        const float v = static_cast<float>(f.row(ay + dy)[ax + dx]);
+        raw[static_cast<std::size_t>(m)] = v;
+        values[static_cast<std::size_t>(m++)] = v - (temporal ? bg_at(ax + dx, ay + dy) : 0.0f);
+      }
+    }
+    std::array<float, 16> sorted = values;
+    std::nth_element(sorted.begin(), sorted.begin() + m / 2, sorted.begin() + m);
+    std::nth_element(raw.begin(), raw.begin() + m / 2, raw.begin() + m);
+    const double raw_median =
+        std::max(0.0, raw[static_cast<std::size_t>(m / 2)] - nm.black_level_dn);
+    const float clip = sorted[static_cast<std::size_t>(m / 2)] +
+                       5.0f * static_cast<float>(std::sqrt(
+                                  bg_noise * (nm.dn_per_e * raw_median +
+                                              nm.read_noise_dn * nm.read_noise_dn + 1.0 / 12.0)));
+    float kept = 0;
+    int n = 0;
+    for (int i = 0; i < m; ++i) {
+      const float v = values[static_cast<std::size_t>(i)];
+      if (v > clip) continue;
+      kept += v;
+      ++n;
+    }
+    if (n < m && n >= m / 2) {
+      const float in_sum = level + (9.0f / static_cast<float>(ring_n)) * ring;
+      ring = kept;
+      ring_n = n;
+      level = in_sum - (9.0f / static_cast<float>(n)) * ring;
+      ++stats_.ring_clipped;
+    }
+  }
+  // Its noise: 9 pixels plus (9/n)^2 x n ring pixels of the local background's variance (the
+  // background patch's own noise on top when subtracted: an exponential mean of the off frames).
+  float raw_ring = ring;
+  int raw_n = ring_n;
+  if (temporal) {
+    raw_ring = 0;
+    raw_n = 0;
+    for (int dy = -2; dy <= 2; ++dy) {
+      for (int dx = -2; dx <= 2; ++dx) {
+        if ((std::abs(dx) == 2 || std::abs(dy) == 2) && inside(ax + dx, ay + dy)) {
           raw_ring += bg_at(ax + dx, ay + dy);
+          ++raw_n;
+        }
       }
     }
   }
-  const double ring_bg = std::max(0.0, raw_ring / static_cast<double>(ring_n) - nm.black_level_dn);
-  const double bg_alpha = t.off_count == 1 ? 1.0 : config_.background_alpha;
-  const double bg_noise = temporal ? 1.0 + bg_alpha / (2.0 - bg_alpha) : 1.0;
+  const double ring_bg = std::max(0.0, raw_ring / static_cast<double>(raw_n) - nm.black_level_dn);
   const float sigma = static_cast<float>(
       std::sqrt((9.0 + 81.0 / ring_n) * bg_noise *
                 (nm.dn_per_e * ring_bg + nm.read_noise_dn * nm.read_noise_dn + 1.0 / 12.0)));
@@ -398,7 +445,8 @@ void BeaconTracker::sample(Track& t, const source::FrameView& f) noexcept {
   bool on = false;
   const CodeState code = code_state(t, t_ns, f.exposure_ns);
   if (code == CodeState::kOn) ++t.code_on_unfit;
-  const bool classified = classify(t, level, sigma, code, &on);
+  bool glint = false;
+  const bool classified = classify(t, level, sigma, code, &on, &glint);
   t.history[t.head] = {t_ns, level};
   t.sigma[static_cast<std::size_t>(t.head)] = sigma;
   t.head = (t.head + 1) % kHistory;
@@ -411,15 +459,22 @@ void BeaconTracker::sample(Track& t, const source::FrameView& f) noexcept {
       ++stats_.on_samples;
     }
   }
-  if (!classified) return;
-  if (on && (code == CodeState::kOn || (!t.identified && t.last_state == 0))) t.self_seen = true;
-  if (t.last_state >= 0 && t.last_state != static_cast<int>(on)) ++t.flips;
-  t.last_state = static_cast<int>(on);
+  // A glint on the aperture in a frame the code puts inside an on chip (far brighter than the
+  // usual on level): no lit position from it, but the fit below may tell the spot from the glint.
+  const bool glinted = !classified && glint && code == CodeState::kOn;
+  if (!classified && !glinted) return;
+  if (glinted) {
+    on = true;
+  } else {
+    if (on && (code == CodeState::kOn || (!t.identified && t.last_state == 0))) t.self_seen = true;
+    if (t.last_state >= 0 && t.last_state != static_cast<int>(on)) ++t.flips;
+    t.last_state = static_cast<int>(on);
+  }
   // The motion estimate before this frame's centroid: a spot fit, when there is one, replaces
   // the centroid as this frame's measurement.
   SpotMotion prior = t.lit;
   const float ring_mean = ring / static_cast<float>(ring_n);
-  if (on) {
+  if (on && !glinted) {
     // The lit position: the background-subtracted intensity centroid of the 3x3 aperture, with
     // its noise (6 of the 9 pixels lie a pixel off each axis; plus a floor for the 3x3
     // centroid's pull towards the pixel centre).
@@ -531,8 +586,40 @@ void BeaconTracker::sample(Track& t, const source::FrameView& f) noexcept {
                             var, fit);
   // One spot explains the patch badly: a glint (or a neighbour's light) beside the beacon shows
   // as a few pixels far above the fitted spot, away from its core. Without them, fit again.
-  if (r && r->chi2_per_dof >= kMaxFitChi2 && mask_outliers(patch, *r, var, nm.dn_per_e))
-    r = detect::fit_spot(patch, kPatch, r->x, r->y, var, fit);
+  // (Where the track expects the spot, in patch coordinates.)
+  const double sx = pred_x - (t.cx - kHalf), sy = pred_y - (t.cy - kHalf);
+  const std::array<float, kPatch* kPatch> unmasked = patch;
+  if (r && r->chi2_per_dof >= kMaxFitChi2 && mask_outliers(patch, *r, var, nm.dn_per_e)) {
+    // The pixels left out must not be where the spot was expected: then the fit had found a
+    // brighter light beside the beacon (a glint), and the beacon was what it left out.
+    bool spot_masked = false;
+    for (int i = 0; i < kPatch * kPatch; ++i) {
+      const auto k = static_cast<std::size_t>(i);
+      if (std::isnan(patch[k]) && std::isfinite(unmasked[k]) && std::abs(i % kPatch - sx) < 1.5 &&
+          std::abs(i / kPatch - sy) < 1.5)
+        spot_masked = true;
+    }
+    if (!spot_masked) r = detect::fit_spot(patch, kPatch, r->x, r->y, var, fit);
+  }
+  // Still explained badly in a frame the code puts in an on chip: a light too close to the spot
+  // to leave out (a glint on the aperture's edge spreads into the core). The spot where the
+  // track predicted it and the brightest pixel at least 1.5 px from there, fitted together.
+  if (r && r->chi2_per_dof >= kMaxFitChi2 && code == CodeState::kOn) {
+    int best = -1;
+    for (int i = 0; i < kPatch * kPatch; ++i) {
+      const float v = unmasked[static_cast<std::size_t>(i)];
+      if (!std::isfinite(v) || std::hypot(i % kPatch - sx, i / kPatch - sy) < 1.5) continue;
+      if (best < 0 || v > unmasked[static_cast<std::size_t>(best)]) best = i;
+    }
+    if (best >= 0) {
+      const auto pair =
+          detect::fit_spot_pair(unmasked, kPatch, sx, sy, best % kPatch, best / kPatch, var, fit);
+      if (pair && std::hypot(pair->spot.x - sx, pair->spot.y - sy) < 1.0) {
+        r = pair->spot;
+        ++stats_.pair_fits;
+      }
+    }
+  }
   // A fit to noise (the beacon has gone: occluded, or the view jumped) must not be reported.
   const bool significant =
       r && r->sigma_x_px < 1.0 && r->sigma_y_px < 1.0 &&

@@ -127,6 +127,8 @@ struct TrackerStats {
   int unclassified = 0;   // identified tracks' samples between the on and off levels
   int fits_rejected = 0;  // on samples whose fit failed or was not significant
   int no_background = 0;  // on samples before an off sample filled the background
+  int ring_clipped = 0;   // samples with ring pixels left out (a glint, a bright spot's wings)
+  int pair_fits = 0;      // fits of the spot together with a light beside it
 };
 
 class BeaconTracker {
@@ -195,7 +197,9 @@ class BeaconTracker {
   bool off_level(const Track& t, int n, float* off, float* upper) noexcept;
   enum class CodeState { kUnknown, kOn, kOff };
   CodeState code_state(const Track& t, std::int64_t t_ns, std::int64_t exposure_ns) const noexcept;
-  bool classify(const Track& t, float level, float sigma, CodeState code, bool* on) noexcept;
+  // A sample's state (false: neither clearly; *glint: far above the usual on level).
+  bool classify(const Track& t, float level, float sigma, CodeState code, bool* on,
+                bool* glint) noexcept;
 
   codebook::FrameDecoder frames_;
   TrackerConfig config_;

@@ -43,4 +43,20 @@ struct SpotFit {
 std::optional<SpotFit> fit_spot(std::span<const float> patch, int size, double x0, double y0,
                                 double background_var_dn2, const SpotFitConfig& config) noexcept;
 
+// Two spots in one patch: the first of the PSF's width (config.psf_sigma_px; config.fit_sigma
+// is ignored), the second of its own (fitted, 0.25-2 px): the beacon and a light beside it, e.g.
+// a leaf glint, that one spot cannot explain and that lies too close to the spot's core to be
+// left out.
+// The first spot starts at (x0, y0), the second at (x1, y1). Its sigmas come from the joint
+// information, so the second spot's correlation with the first is in them. Returns nullopt when
+// the fit does not converge inside the patch, an amplitude is not positive, or the two spots
+// come within 1 px of each other (then they are not told apart). Allocation-free.
+struct SpotPairFit {
+  SpotFit spot;  // the first spot; chi2_per_dof is of the two-spot model
+  double x2 = 0, y2 = 0, amplitude2_dn = 0, sigma2_psf_px = 0;
+};
+std::optional<SpotPairFit> fit_spot_pair(std::span<const float> patch, int size, double x0,
+                                         double y0, double x1, double y1, double background_var_dn2,
+                                         const SpotFitConfig& config) noexcept;
+
 }  // namespace lps::detect

@@ -111,10 +111,9 @@ nlohmann::json to_json(const DetectEvalResult& r) {
   j["timeouts"] = r.timeouts;
   j["errors"] = r.errors;
   j["window_changes"] = r.window_changes;
-  j["tracker"] = {{"on_samples", r.on_samples},
-                  {"unclassified", r.unclassified},
-                  {"fits_rejected", r.fits_rejected},
-                  {"no_background", r.no_background}};
+  j["tracker"] = {{"on_samples", r.on_samples},       {"unclassified", r.unclassified},
+                  {"fits_rejected", r.fits_rejected}, {"no_background", r.no_background},
+                  {"ring_clipped", r.ring_clipped},   {"pair_fits", r.pair_fits}};
   j["pipeline_ms_per_frame"] = r.pipeline_ms_per_frame;
   return j;
 }
@@ -228,6 +227,8 @@ DetectEvalResult run_detect_eval(const DetectEvalConfig& config) {
     r.unclassified += ts.unclassified;
     r.fits_rejected += ts.fits_rejected;
     r.no_background += ts.no_background;
+    r.ring_clipped += ts.ring_clipped;
+    r.pair_fits += ts.pair_fits;
     const sim::FrameTruth& truth = camera.truth();
     const std::int64_t t_ns = view.timestamp_ns;
     for (const sim::BeaconTruth& bt : truth.beacons) {

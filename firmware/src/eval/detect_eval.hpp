@@ -71,7 +71,8 @@ struct DetectEvalResult {
   std::int64_t window_changes = 0;
   // Why identified tracks' frames gave no observation (sums of decode::TrackerStats).
   std::int64_t on_samples = 0, unclassified = 0, fits_rejected = 0, no_background = 0;
-  std::vector<double> acquisition_s;  // per acquired beacon
+  std::int64_t ring_clipped = 0, pair_fits = 0;  // lights the photometry and the fit worked round
+  std::vector<double> acquisition_s;             // per acquired beacon
   std::vector<EpisodeResult> episodes;
   std::optional<double> centroid_rmse_px, centroid_crlb_px;
   double pipeline_ms_per_frame = 0;  // detector + tracker, wall clock (informative only)

@@ -526,13 +526,17 @@ TEST(BeaconTracker, GlintsBesideABeaconDoNotTakeItsTrack) {
     ++lit;
     right += here;
   }
-  std::printf("glints round a beacon: %d of %d lit frames observed, %d off the spot\n", right, lit,
-              off_spot);
+  std::printf(
+      "glints round a beacon: first at frame %d, then %d of %d lit frames observed, %d off the "
+      "spot\n",
+      first, right, lit, off_spot);
   ASSERT_GE(first, 0) << "never identified";
   EXPECT_LE(off_spot, 2);
-  // 0.957; 0.93 without masking a glint beside the spot out of its fit, 0.89 without the
-  // on-chip rule as well.
-  EXPECT_GT(right, lit * 94 / 100);
+  // 0.991; 0.961 without the ring's glint pixels left out and the spot fitted together with a
+  // glint too close to leave out (so also without the lit frames a glint on the aperture made
+  // too bright to classify), 0.93 without masking a glint beside the spot out of its fit either,
+  // 0.89 without the on-chip rule as well.
+  EXPECT_GT(right, lit * 98 / 100);
 }
 
 TEST(BeaconTracker, TrackThatChangesIdIsDropped) {

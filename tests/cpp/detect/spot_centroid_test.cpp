@@ -1,5 +1,6 @@
 // Tests of lps::detect::fit_spot: noise-free accuracy, noisy RMSE against the Cramer-Rao bound, and
-// the chi-square that tells one spot from a spot with a glint beside it.
+// the chi-square that tells one spot from a spot with a glint beside it; fit_spot_pair: a spot
+// and a glint too close to leave out.
 #include "detect/spot_centroid.hpp"
 
 #include <gtest/gtest.h>
@@ -141,6 +142,75 @@ TEST(SpotFit, ChiSquareTellsOneSpotFromASpotWithAGlint) {
   EXPECT_NEAR(sum_clean / trials, 1.0, 0.15) << "seed " << seed;
   EXPECT_LT(worst_clean, 2.0) << "seed " << seed;
   EXPECT_GT(least_glint, 4.0) << "seed " << seed;
+}
+
+// A glint of twice the spot's brightness and its own width (0.6 px against the PSF's 0.48), 1.3
+// to 2.3 px from the spot: too close to leave out of a one-spot fit (its light reaches the core),
+// which it pulls by tenths of a pixel. The two-spot fit, started at the spot and at the glint's
+// brightest pixel, finds the spot within its own sigmas, with a chi-square of one spot's noise;
+// its position sigma is honest (the pull's RMS over its sigma near 1).
+TEST(SpotFit, PairFitTellsTheSpotFromAGlintBesideIt) {
+  const std::uint64_t seed = 29;
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> n01(0, 1);
+  std::uniform_real_distribution<double> angle(0, 2 * M_PI), dist(1.3, 2.3);
+  const double g = 0.1, background = 2000, read = 3;
+  const double var = g * g * (background + read * read);
+  SpotFitConfig cfg;
+  cfg.dn_per_e = g;
+  const double sx = 3.2, sy = 2.9;
+  int converged = 0;
+  double single_worst = 0, pair_worst = 0, pull2 = 0, chi2_sum = 0;
+  const int trials = 300;
+  for (int t = 0; t < trials; ++t) {
+    const double a = angle(rng), d = dist(rng);
+    const double gx = sx + d * std::cos(a), gy = sy + d * std::sin(a);
+    auto e = spot(sx, sy, 0.48, 6000);
+    const auto extra = spot(gx, gy, 0.6, 12000);
+    for (std::size_t i = 0; i < e.size(); ++i) e[i] += extra[i];
+    std::vector<float> p(e.size());
+    for (std::size_t i = 0; i < e.size(); ++i) {
+      const double total = e[i] + background;
+      p[i] = static_cast<float>(
+          g * (total + std::sqrt(total) * n01(rng) + read * n01(rng) - background));
+    }
+    const auto one = fit_spot(p, kSize, sx, sy, var, cfg);
+    if (one) single_worst = std::max(single_worst, std::hypot(one->x - sx, one->y - sy));
+    const int gu = static_cast<int>(std::lround(gx)), gv = static_cast<int>(std::lround(gy));
+    const auto two = fit_spot_pair(p, kSize, sx + 0.1, sy - 0.1, gu, gv, var, cfg);
+    if (!two) continue;
+    ++converged;
+    const double err = std::hypot(two->spot.x - sx, two->spot.y - sy);
+    pair_worst = std::max(pair_worst, err);
+    pull2 += std::pow((two->spot.x - sx) / two->spot.sigma_x_px, 2) +
+             std::pow((two->spot.y - sy) / two->spot.sigma_y_px, 2);
+    chi2_sum += two->spot.chi2_per_dof;
+    EXPECT_NEAR(two->x2, gx, 0.2) << "seed " << seed << " trial " << t;
+    EXPECT_NEAR(two->y2, gy, 0.2) << "seed " << seed << " trial " << t;
+    EXPECT_NEAR(two->sigma2_psf_px, 0.6, 0.15) << "seed " << seed << " trial " << t;
+  }
+  const double pull_rms = std::sqrt(pull2 / (2.0 * converged));
+  std::printf(
+      "glint 1.3-2.3 px from the spot: one-spot fit off by up to %.2f px; pair fit converged in "
+      "%d of %d, off by up to %.3f px, pull RMS %.2f, chi2/dof mean %.2f\n",
+      single_worst, converged, trials, pair_worst, pull_rms, chi2_sum / converged);
+  EXPECT_GE(converged, trials * 98 / 100) << "seed " << seed;
+  EXPECT_GT(single_worst, 0.2) << "seed " << seed;  // the comparison: one spot cannot
+  EXPECT_LT(pair_worst, 0.15) << "seed " << seed;
+  EXPECT_GT(pull_rms, 0.7) << "seed " << seed;
+  EXPECT_LT(pull_rms, 1.3) << "seed " << seed;
+  EXPECT_LT(chi2_sum / converged, 1.5) << "seed " << seed;
+}
+
+// Two spots closer than a pixel are not told apart: no pair.
+TEST(SpotFit, PairFitRefusesSpotsWithinAPixel) {
+  auto e = spot(3.0, 3.0, 0.48, 6000);
+  const auto extra = spot(3.5, 3.3, 0.48, 6000);
+  std::vector<float> p(e.size());
+  for (std::size_t i = 0; i < e.size(); ++i) p[i] = static_cast<float>(0.1 * (e[i] + extra[i]));
+  SpotFitConfig cfg;
+  cfg.dn_per_e = 0.1;
+  EXPECT_FALSE(fit_spot_pair(p, kSize, 3.0, 3.0, 4, 4, 20.0, cfg));
 }
 
 }  // namespace
