@@ -56,6 +56,8 @@ BeaconTracker::BeaconTracker(const codebook::ChipDecoder& chips, TrackerConfig c
     : frames_(chips, config.timing), config_(config) {
   if (!(config.gate_px > 0)) throw std::invalid_argument("gate_px must be positive");
   if (config.max_missed_frames < 1) throw std::invalid_argument("max_missed_frames must be >= 1");
+  if (config.max_missed_frames_identified < config.max_missed_frames)
+    throw std::invalid_argument("max_missed_frames_identified must be >= max_missed_frames");
   if (config.decode_periods < 1 || config.decode_periods > codebook::FrameDecoder::kMaxPeriods)
     throw std::invalid_argument("decode_periods must be 1.." +
                                 std::to_string(codebook::FrameDecoder::kMaxPeriods));
@@ -894,7 +896,8 @@ std::span<const Observation> BeaconTracker::update(const source::FrameView& f,
     ++t.frames_since_fit;
     sample(t, f);
     if (t.self_seen) t.missed = 0;
-    if (t.missed > config_.max_missed_frames) {
+    if (t.missed >
+        (t.identified ? config_.max_missed_frames_identified : config_.max_missed_frames)) {
       t.active = false;
       continue;
     }

@@ -2,8 +2,9 @@
 //
 // Method: nearest-neighbour association of the detector's regions to tracks (greedy by distance,
 // gated in pixels); a track coasts through frames without a region (a beacon that does not change
-// for up to 4 chips loses its modulation for a while) and dies after max_missed_frames without a
-// region in which its own samples did not show the beacon either (a significant fit, an on frame
+// for up to 4 chips loses its modulation for a while) and dies after max_missed_frames (an
+// identified one after max_missed_frames_identified) without a region in which its own samples
+// did not show the beacon either (a significant fit, an on frame
 // where the decoded code is on, or before an ID a change to on): a faint beacon's modulation
 // hovers round the detector's threshold and its regions come and go. Each track samples, every
 // frame it lies in the view, the level where the spot is predicted (aperture photometry: 3x3 sum
@@ -65,6 +66,10 @@ struct TrackerConfig {
   codebook::FrameTiming timing;
   double gate_px = 6.0;        // association gate
   int max_missed_frames = 14;  // coast through a 4-chip run at 2 frames a chip, plus margin
+  // An identified track coasts three times as long: a faint far beacon (S/B 0.5, scintillation
+  // index ~1) shows nothing in 14 frames now and then, and its ID costs 0.3-0.5 s to regain
+  // (default pass, 3000 frames: of the visible frames 0.933 -> 0.990 detected, 7 -> 1 deaths).
+  int max_missed_frames_identified = 42;
   // FrameDecoder soft agreement needed to accept an ID: random flicker decodes in ~3.5e-5 of
   // windows, ~3e-5 at >= 0.40 (docs/blink_code.md; 0.45 rejected far beacons decoded at 0.43).
   float min_confidence = 0.40f;

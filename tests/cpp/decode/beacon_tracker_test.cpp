@@ -539,6 +539,59 @@ TEST(BeaconTracker, GlintsBesideABeaconDoNotTakeItsTrack) {
   EXPECT_GT(right, lit * 98 / 100);
 }
 
+// An identified beacon that shows nothing for 0.1 s (30 frames: a deep fade of a faint far
+// beacon, a post passing in front) keeps its track and ID, and is observed again from its first
+// lit frame (with max_missed_frames_identified at 14 the track dies: an ID costs 0.25 s or more
+// to regain). Gone for 0.2 s it is back within 60 lit frames.
+TEST(BeaconTracker, AnIdentifiedBeaconKeepsItsTrackThroughAShortDarkness) {
+  test::SceneConfig c;
+  c.width = 64;
+  c.height = 48;
+  c.seed = 97;
+  for (const double dark_s : {0.1, 0.2}) {
+    test::BlinkScene scene(c, book());
+    scene.spots.push_back({.id = 55,
+                           .x = 30.4,
+                           .y = 20.6,
+                           .signal_e = 5000,
+                           .hidden_from_s = 3.0,
+                           .hidden_to_s = 3.0 + dark_s});
+    Pipeline p(c);
+    int lit_after = 0, seen_after = 0, first_after = -1;
+    std::set<std::uint32_t> serials_before, serials_after;
+    for (int i = 0; i < 1200; ++i) {
+      const auto k = static_cast<std::uint64_t>(i);
+      const auto obs = p.step(scene.render(k));
+      const double t = scene.t_mid(k);
+      bool here = false;
+      for (const Observation& o : obs) {
+        ASSERT_EQ(o.id, 55u) << "seed 97";
+        here = true;
+        (t < 3.0 ? serials_before : serials_after).insert(o.track);
+      }
+      if (t >= 3.0 + dark_s && scene.truth_on()[0] >= 0.999) {
+        ++lit_after;
+        seen_after += here;
+        if (here && first_after < 0) first_after = lit_after;
+      }
+    }
+    std::printf(
+        "dark %.1f s: first observed on lit frame %d after it, %d of %d, tracks %zu -> %zu\n",
+        dark_s, first_after, seen_after, lit_after, serials_before.size(), serials_after.size());
+    ASSERT_EQ(serials_before.size(), 1u) << "seed 97";
+    ASSERT_EQ(serials_after.size(), 1u) << "seed 97";
+    EXPECT_EQ(*serials_after.begin(), *serials_before.begin()) << "the same track";
+    if (dark_s < 0.15) {
+      EXPECT_EQ(first_after, 1) << "seed 97";
+      EXPECT_GE(seen_after, lit_after * 99 / 100) << "seed 97";
+    } else {
+      // Noise in the code's on frames kept the track, but its lit position wandered: a region
+      // puts it back on the spot after 6 on frames without a fit (34 lit frames here).
+      EXPECT_LE(first_after, 60) << "seed 97";
+    }
+  }
+}
+
 TEST(BeaconTracker, TrackThatChangesIdIsDropped) {
   test::SceneConfig c;
   c.width = 64;

@@ -31,6 +31,7 @@ struct Spot {
   std::int64_t switch_ns = -1;  // from this time on blink switch_id instead
   std::uint32_t switch_id = 0;
   double scintillation_sigma = 0;  // > 0: a log-normal gain (mean 1) per frame, this sigma of ln
+  double hidden_from_s = -1, hidden_to_s = -1;  // dark over [from, to) (camera clock, s)
 };
 
 struct Flicker {
@@ -156,6 +157,7 @@ class BlinkScene {
         const bool switched = sp.switch_ns >= 0 && t0_ns >= sp.switch_ns;
         f = on_fraction(switched ? sp.switch_id : sp.id, tb, tb + c_.exposure_s);
       }
+      if (t_mid >= sp.hidden_from_s && t_mid < sp.hidden_to_s) f = 0;
       truth_on_[s] = f;
       if (sp.scintillation_sigma > 0) {
         std::normal_distribution<double> g(-0.5 * sp.scintillation_sigma * sp.scintillation_sigma,
