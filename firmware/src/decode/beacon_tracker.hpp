@@ -223,7 +223,9 @@ class BeaconTracker {
   };
   std::vector<Pair> pairs_;
   std::array<float, kMaxTracks> innovation_x_{}, innovation_y_{};
-  std::array<bool, kMaxTracks> innovation_beacon_{};  // from an identified, recently fitted track
+  // From an identified track fitted in the last 4 frames (while the camera
+  // shakes: or missing at most 2 of its code's on frames since its last fit).
+  std::array<bool, kMaxTracks> innovation_beacon_{};
   int innovation_count_ = 0;
   int shaking_frames_ = 0;  // > 0: the image moved by more than kShakingPx lately
   std::vector<std::uint8_t> region_used_;
