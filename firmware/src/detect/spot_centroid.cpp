@@ -33,6 +33,26 @@ void axis_terms(int size, double c, double s, Axis* out) {
   }
 }
 
+// The weighted residual per degree of freedom of a model mu(u, v) of the patch (parameters:
+// np), non-finite pixels skipped.
+template <class Model>
+double chi2_per_dof(std::span<const float> patch, int size, int np, double var_floor,
+                    double dn_per_e, const Model& mu_at) {
+  double chi2 = 0;
+  int n = 0;
+  for (int v = 0; v < size; ++v) {
+    for (int u = 0; u < size; ++u) {
+      const float value = patch[static_cast<std::size_t>(v * size + u)];
+      if (!std::isfinite(value)) continue;
+      const double mu = mu_at(u, v);
+      const double r = value - mu;
+      chi2 += r * r / (var_floor + dn_per_e * std::max(0.0, mu));
+      ++n;
+    }
+  }
+  return n > np ? chi2 / (n - np) : 0.0;
+}
+
 }  // namespace
 
 std::optional<SpotFit> fit_spot(std::span<const float> patch, int size, double x0, double y0,
@@ -97,23 +117,10 @@ std::optional<SpotFit> fit_spot(std::span<const float> patch, int size, double x
   }
   if (!(cov(0, 0) > 0) || !(cov(1, 1) > 0)) return std::nullopt;
   // How well one spot explains the patch: a glint beside it, or a second light, does not.
-  {
-    axis_terms(size, x, s, &ax);
-    axis_terms(size, y, s, &ay);
-    double chi2 = 0;
-    int n = 0;
-    for (int v = 0; v < size; ++v) {
-      for (int u = 0; u < size; ++u) {
-        const float value = patch[static_cast<std::size_t>(v * size + u)];
-        if (!std::isfinite(value)) continue;
-        const double mu = amp * ax.g[u] * ay.g[v];
-        const double r = value - mu;
-        chi2 += r * r / (var_floor + config.dn_per_e * std::max(0.0, mu));
-        ++n;
-      }
-    }
-    fit.chi2_per_dof = n > np ? chi2 / (n - np) : 0.0;
-  }
+  axis_terms(size, x, s, &ax);
+  axis_terms(size, y, s, &ay);
+  fit.chi2_per_dof = chi2_per_dof(patch, size, np, var_floor, config.dn_per_e,
+                                  [&](int u, int v) { return amp * ax.g[u] * ay.g[v]; });
   fit.x = x;
   fit.y = y;
   fit.amplitude_dn = amp;
@@ -199,19 +206,10 @@ std::optional<SpotPairFit> fit_spot_pair(std::span<const float> patch, int size,
   const Matrix7d cov = info.inverse();
   if (!cov.allFinite() || !(cov(0, 0) > 0) || !(cov(1, 1) > 0)) return std::nullopt;
   terms();
-  double chi2 = 0;
-  int n = 0;
-  for (int v = 0; v < size; ++v) {
-    for (int u = 0; u < size; ++u) {
-      const float value = patch[static_cast<std::size_t>(v * size + u)];
-      if (!std::isfinite(value)) continue;
-      const double mu = model(static_cast<std::size_t>(u), static_cast<std::size_t>(v));
-      const double r = value - mu;
-      chi2 += r * r / (var_floor + config.dn_per_e * std::max(0.0, mu));
-      ++n;
-    }
-  }
-  fit.spot.chi2_per_dof = n > 7 ? chi2 / (n - 7) : 0.0;
+  fit.spot.chi2_per_dof =
+      chi2_per_dof(patch, size, 7, var_floor, config.dn_per_e, [&](int u, int v) {
+        return model(static_cast<std::size_t>(u), static_cast<std::size_t>(v));
+      });
   fit.spot.x = p[0];
   fit.spot.y = p[1];
   fit.spot.amplitude_dn = p[2];

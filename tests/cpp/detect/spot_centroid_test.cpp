@@ -27,6 +27,20 @@ std::vector<double> spot(double x, double y, double sigma, double signal) {
   return p;
 }
 
+// A patch of electrons (background subtracted) seen by the sensor: the background added, shot
+// and read noise (Gaussian approximations), gain g, the background's mean taken off again (DN).
+std::vector<float> observe(const std::vector<double>& e, double background, double read, double g,
+                           std::mt19937_64& rng) {
+  std::normal_distribution<double> n01(0, 1);
+  std::vector<float> p(e.size());
+  for (std::size_t i = 0; i < e.size(); ++i) {
+    const double total = e[i] + background;
+    p[i] = static_cast<float>(g *
+                              (total + std::sqrt(total) * n01(rng) + read * n01(rng) - background));
+  }
+  return p;
+}
+
 TEST(SpotFit, NoiseFreeSubPixelPositions) {
   for (const double sigma : {0.48, 0.8, 1.5}) {
     double worst = 0;
@@ -107,7 +121,6 @@ TEST(SpotFit, NoisyRmseNearTheCramerRaoBound) {
 TEST(SpotFit, ChiSquareTellsOneSpotFromASpotWithAGlint) {
   const std::uint64_t seed = 23;
   std::mt19937_64 rng(seed);
-  std::normal_distribution<double> n01(0, 1);
   const double g = 0.1, background = 2000, read = 3;
   const double var = g * g * (background + read * read);
   SpotFitConfig cfg;
@@ -121,12 +134,7 @@ TEST(SpotFit, ChiSquareTellsOneSpotFromASpotWithAGlint) {
         const auto extra = spot(5.0, 3.6, 0.6, 8000);
         for (std::size_t i = 0; i < e.size(); ++i) e[i] += extra[i];
       }
-      std::vector<float> p(e.size());
-      for (std::size_t i = 0; i < e.size(); ++i) {
-        const double total = e[i] + background;
-        p[i] = static_cast<float>(
-            g * (total + std::sqrt(total) * n01(rng) + read * n01(rng) - background));
-      }
+      const std::vector<float> p = observe(e, background, read, g, rng);
       const auto f = fit_spot(p, kSize, 3, 3, var, cfg);
       if (!glint) {
         ASSERT_TRUE(f) << "seed " << seed;
@@ -152,7 +160,6 @@ TEST(SpotFit, ChiSquareTellsOneSpotFromASpotWithAGlint) {
 TEST(SpotFit, PairFitTellsTheSpotFromAGlintBesideIt) {
   const std::uint64_t seed = 29;
   std::mt19937_64 rng(seed);
-  std::normal_distribution<double> n01(0, 1);
   std::uniform_real_distribution<double> angle(0, 2 * M_PI), dist(1.3, 2.3);
   const double g = 0.1, background = 2000, read = 3;
   const double var = g * g * (background + read * read);
@@ -168,12 +175,7 @@ TEST(SpotFit, PairFitTellsTheSpotFromAGlintBesideIt) {
     auto e = spot(sx, sy, 0.48, 6000);
     const auto extra = spot(gx, gy, 0.6, 12000);
     for (std::size_t i = 0; i < e.size(); ++i) e[i] += extra[i];
-    std::vector<float> p(e.size());
-    for (std::size_t i = 0; i < e.size(); ++i) {
-      const double total = e[i] + background;
-      p[i] = static_cast<float>(
-          g * (total + std::sqrt(total) * n01(rng) + read * n01(rng) - background));
-    }
+    const std::vector<float> p = observe(e, background, read, g, rng);
     const auto one = fit_spot(p, kSize, sx, sy, var, cfg);
     if (one) single_worst = std::max(single_worst, std::hypot(one->x - sx, one->y - sy));
     const int gu = static_cast<int>(std::lround(gx)), gv = static_cast<int>(std::lround(gy));
