@@ -327,7 +327,7 @@ void BeaconTracker::sample(Track& t, const source::FrameView& f) noexcept {
     return true;
   };
   const bool temporal = t.off_count > 0 && shaking_frames_ == 0 && covered(px0, py0);
-  float level = -1e30f, ring = 0;
+  float level = -1e30f, ring = 0, core = 0;  // the best position's level, ring sum, 3x3 sum
   int ax = px0, ay = py0, ring_n = 16;
   // Where the decoded code says the beacon is lit, the search reaches 2 px: what the image
   // motion estimate left of a shaking camera's motion can put the spot beyond 1 px of its
@@ -372,6 +372,7 @@ void BeaconTracker::sample(Track& t, const source::FrameView& f) noexcept {
       const float l = in_sum - (9.0f / static_cast<float>(n)) * ring_sum;
       if (l > level) {
         level = l;
+        core = in_sum;
         ring = ring_sum;
         ring_n = n;
         ax = cx;
@@ -415,10 +416,9 @@ void BeaconTracker::sample(Track& t, const source::FrameView& f) noexcept {
       ++n;
     }
     if (n < m && n >= m / 2) {
-      const float in_sum = level + (9.0f / static_cast<float>(ring_n)) * ring;
       ring = kept;
       ring_n = n;
-      level = in_sum - (9.0f / static_cast<float>(n)) * ring;
+      level = core - (9.0f / static_cast<float>(n)) * ring;
       ++stats_.ring_clipped;
     }
   }
@@ -586,12 +586,14 @@ void BeaconTracker::sample(Track& t, const source::FrameView& f) noexcept {
   fit.dn_per_e = nm.dn_per_e;
   auto r = detect::fit_spot(patch, kPatch, t.lit.x() - (t.cx - kHalf), t.lit.y() - (t.cy - kHalf),
                             var, fit);
+  // Where the track expects the spot, in patch coordinates.
+  const double sx = pred_x - (t.cx - kHalf), sy = pred_y - (t.cy - kHalf);
   // One spot explains the patch badly: a glint (or a neighbour's light) beside the beacon shows
   // as a few pixels far above the fitted spot, away from its core. Without them, fit again.
-  // (Where the track expects the spot, in patch coordinates.)
-  const double sx = pred_x - (t.cx - kHalf), sy = pred_y - (t.cy - kHalf);
-  const std::array<float, kPatch* kPatch> unmasked = patch;
-  if (r && r->chi2_per_dof >= kMaxFitChi2 && mask_outliers(patch, *r, var, nm.dn_per_e)) {
+  const bool bad_fit = r && r->chi2_per_dof >= kMaxFitChi2;
+  std::array<float, kPatch * kPatch> unmasked;
+  if (bad_fit) unmasked = patch;
+  if (bad_fit && mask_outliers(patch, *r, var, nm.dn_per_e)) {
     // The pixels left out must not be where the spot was expected: then the fit had found a
     // brighter light beside the beacon (a glint), and the beacon was what it left out.
     bool spot_masked = false;
@@ -606,7 +608,7 @@ void BeaconTracker::sample(Track& t, const source::FrameView& f) noexcept {
   // Still explained badly in a frame the code puts in an on chip: a light too close to the spot
   // to leave out (a glint on the aperture's edge spreads into the core). The spot where the
   // track predicted it and the brightest pixel at least 1.5 px from there, fitted together.
-  if (r && r->chi2_per_dof >= kMaxFitChi2 && code == CodeState::kOn) {
+  if (bad_fit && r && r->chi2_per_dof >= kMaxFitChi2 && code == CodeState::kOn) {
     int best = -1;
     for (int i = 0; i < kPatch * kPatch; ++i) {
       const float v = unmasked[static_cast<std::size_t>(i)];
