@@ -134,12 +134,12 @@ void ours_with_tracker(benchmark::State& state, int height) {
   for (int i = 0; i < 8; ++i) {
     const auto v = view(k++, height);
     const auto regions = det.process(v);
-    tracker.update(v, regions, det.shift());
+    tracker.update(v, regions, det.shift(), &det.history());
   }
   for (auto _ : state) {
     const auto v = view(k++, height);
     const auto regions = det.process(v);
-    benchmark::DoNotOptimize(tracker.update(v, regions, det.shift()).size());
+    benchmark::DoNotOptimize(tracker.update(v, regions, det.shift(), &det.history()).size());
   }
 }
 

@@ -273,7 +273,7 @@ BenchResult run_bench(SourceFactory& sources, const BenchConfig& config, std::in
       r.last_t_ns = view.timestamp_ns;
       ++r.frames;
       const auto regions = detector.process(view);
-      const auto obs = tracker.update(view, regions);
+      const auto obs = tracker.update(view, regions, detector.shift(), &detector.history());
       r.decodes += tracker.stats().accepted;
       for (const decode::Observation& o : obs) ++r.beacons[o.id].observations;
       for (const decode::TrackState& t : tracker.tracks()) {

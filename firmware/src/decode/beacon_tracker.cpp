@@ -50,6 +50,10 @@ constexpr int kKnownPositionFrames = 4;
 constexpr double kSlowSpotPxPerFrame = 0.05;  // and moves less than this
 // A spot this far from its patch's centre at most, where the view's edge holds the patch in.
 constexpr int kEdgeOffsetPx = 2;
+// A track younger than a code period is decoded from the detector's history once it has sampled
+// its spot this many frames (the off level's minimum: its position has settled on the spot).
+constexpr int kMinHistoryDecodeSamples = 12;
+constexpr float kMinHistoryDecodeZ = 4.0f;
 }  // namespace
 
 BeaconTracker::BeaconTracker(const codebook::ChipDecoder& chips, TrackerConfig config)
@@ -68,6 +72,12 @@ BeaconTracker::BeaconTracker(const codebook::ChipDecoder& chips, TrackerConfig c
     throw std::invalid_argument("code period longer than the tracker's history");
   tracks_.resize(kMaxTracks);
   scratch_.resize(kHistory);
+  window_.resize(kHistory);
+  window_sigma_.resize(kHistory);
+  levels_.resize(static_cast<std::size_t>(
+      std::ceil(config.decode_periods * frames_.period_ns() / frame_ns_) + 4));
+  history_.resize(levels_.size());
+  history_sigma_.resize(levels_.size());
   sort_scratch_.resize(kHistory);
   pairs_.resize(kMaxPairs);
   region_used_.resize(detect::FrameDifferencer::kMaxRegions);
@@ -119,16 +129,32 @@ void BeaconTracker::start_track(const detect::Region& r) {
 // at least 2 floor(n / 10) off frames, one of which may straddle an edge), so a young track takes
 // the lower sixteenth: a beacon that starts in a long lit stretch would otherwise read its on
 // level (or a half-lit frame) as off, and its light would enter the background.
-bool BeaconTracker::off_level(const Track& t, int n, float* off, float* upper) noexcept {
-  if (n < 12) return false;
-  float* v = sort_scratch_.data();
-  for (int i = 0; i < n; ++i) v[i] = t.history[(t.head - 1 - i + 2 * kHistory) % kHistory].level;
-  const int period_frames = static_cast<int>(frames_.period_ns() / frame_ns_);
+namespace {
+// The lower and upper quartile of v[0, n) (reordered), or the lower sixteenth (above) when n is
+// under a period.
+void off_and_upper(float* v, int n, int period_frames, float* off, float* upper) noexcept {
   const int k = n >= period_frames ? n / 4 : n / 16;
   std::nth_element(v, v + k, v + n);
   *off = v[k];
   std::nth_element(v, v + (3 * n) / 4, v + n);
   *upper = v[(3 * n) / 4];
+}
+}  // namespace
+
+bool BeaconTracker::off_level(const Track& t, int n, float* off, float* upper) noexcept {
+  if (n < 12) return false;
+  float* v = sort_scratch_.data();
+  for (int i = 0; i < n; ++i) v[i] = t.history[(t.head - 1 - i + 2 * kHistory) % kHistory].level;
+  off_and_upper(v, n, static_cast<int>(frames_.period_ns() / frame_ns_), off, upper);
+  return true;
+}
+
+bool BeaconTracker::off_level(const codebook::FrameSample* samples, int n, float* off,
+                              float* upper) noexcept {
+  if (n < 12) return false;
+  float* v = sort_scratch_.data();
+  for (int i = 0; i < n; ++i) v[i] = samples[i].level;
+  off_and_upper(v, n, static_cast<int>(frames_.period_ns() / frame_ns_), off, upper);
   return true;
 }
 
@@ -719,62 +745,152 @@ void BeaconTracker::common_motion() noexcept {
   }
 }
 
-void BeaconTracker::try_decode(Track& t) noexcept {
+// Soft-limit the levels through tanh((level - off) / scale), scale half the usual on level (the
+// upper quartile) but at least 3 sigma: an on chip at the usual level and one twice as bright
+// (scintillation, a spot sliding across pixels) both read as on, so the decoder's mid-range
+// threshold is not pulled up by the brightest frames; noise stays small and linear.
+// Soft-limit levels through tanh((level - off) / scale) against the off level and usual on level
+// (upper quartile) of the reference samples, scale half the usual on level but at least 3 sigma:
+// an on chip at the usual level and one twice as bright (scintillation, a spot sliding across
+// pixels) both read as on, so the decoder's mid-range threshold is not pulled up by the brightest
+// frames; noise stays small and linear.
+// A track's own samples look like a beacon's: their usual on level (upper quartile) is clearly
+// above their off level, kMinHistoryDecodeZ of their median sigma, as an on frame is classified.
+// A glint's or noise's track (one bright frame, or none) does not, and is not decoded from the
+// history: that would be every young track's window, every other frame, and each window decoded
+// is a chance of a false ID.
+bool BeaconTracker::blinks(const codebook::FrameSample* samples, const float* sigma,
+                           int n) noexcept {
+  float off = 0, upper = 0;
+  if (!off_level(samples, n, &off, &upper)) return false;
+  float* v = sort_scratch_.data();
+  std::copy(sigma, sigma + n, v);
+  std::nth_element(v, v + n / 2, v + n);
+  return upper - off > kMinHistoryDecodeZ * v[n / 2];
+}
+
+bool BeaconTracker::soft_limit(const codebook::FrameSample* samples, const float* sigma, int n,
+                               const codebook::FrameSample* ref, int n_ref,
+                               codebook::FrameSample* out) noexcept {
+  float off = 0, upper = 0;
+  if (!off_level(ref, n_ref, &off, &upper)) return false;
+  for (int i = 0; i < n; ++i) {
+    const float scale = std::max(3.0f * sigma[i], 0.5f * (upper - off));
+    out[i] = {samples[i].t_ns, std::tanh((samples[i].level - off) / scale)};
+  }
+  return true;
+}
+
+std::optional<codebook::WindowMatch> BeaconTracker::decode_soft(const codebook::FrameSample* soft,
+                                                                int n, int periods) noexcept {
+  ++stats_.decodes;
+  auto m = frames_.decode(std::span<const codebook::FrameSample>(soft, n), periods);
+  if (!m || m->chip.confidence < config_.min_confidence ||
+      m->chip.distance > config_.max_chip_errors)
+    return std::nullopt;
+  return m;
+}
+
+void BeaconTracker::try_decode(Track& t, const source::FrameView& f,
+                               const detect::BlockHistory* history) noexcept {
   const double period = frames_.period_ns();
   if (t.count < 2) return;
   const int period_frames = static_cast<int>(period / frame_ns_);
   if (t.identified && t.samples_since_decode < period_frames) return;
   // Before an ID, every other frame: acquisition is a frame later at worst, the cost halves.
   if (!t.identified && (t.age & 1)) return;
-  const std::int64_t t_last = t.history[(t.head - 1 + kHistory) % kHistory].t_ns;
-  // The newest samples spanning `periods` code periods (or as many as there are).
-  auto newest = [&](int periods) {
-    const double span = period * periods;
-    int n = 0;
-    while (n < t.count) {
-      const auto& s = t.history[(t.head - 1 - n + 2 * kHistory) % kHistory];
-      if (static_cast<double>(t_last - s.t_ns) >= span - 0.5 * frame_ns_) break;
-      ++n;
+  // The track's own samples, oldest first (as many as decode_periods periods need).
+  const int live = std::min(t.count, static_cast<int>(levels_.size()) + 4);
+  codebook::FrameSample* own = window_.data();
+  for (int i = 0; i < live; ++i) {
+    const int k = (t.head - live + i + 2 * kHistory) % kHistory;
+    own[i] = t.history[static_cast<std::size_t>(k)];
+    window_sigma_[static_cast<std::size_t>(i)] = t.sigma[static_cast<std::size_t>(k)];
+  }
+  // Before an ID, once the track has sampled its spot for a while (its position settled), the
+  // spot's levels in the detector's frames before the track's first sample go in front of them:
+  // the first period is complete when the beacon has been in view for one, not the track alive.
+  // Each part is soft-limited against its own off and on levels (the history's block photometry,
+  // a 4x4 core, sits at another offset and scale than the track's aperture). The history's
+  // levels are less precise, so the track's own samples are used wherever they reach: the
+  // history is read only for windows they do not fill.
+  int early = 0, early_count = 0;
+  bool loaded = false;
+  auto load_history = [&] {
+    if (loaded) return;
+    loaded = true;
+    if (t.identified || history == nullptr || live < kMinHistoryDecodeSamples ||
+        !blinks(own, window_sigma_.data(), live))
+      return;
+    // Where the spot is now and how it moves (its lit position's filter, once it has one).
+    detect::BlockHistory::SpotPath path{t.x, t.y, 0, 0, f.timestamp_ns};
+    if (t.lit.started()) {
+      path.x = t.lit.predict_x(f.timestamp_ns);
+      path.y = t.lit.predict_y(f.timestamp_ns);
+      path.vx_px_s = t.lit.vx();
+      path.vy_px_s = t.lit.vy();
     }
+    early_count = history->levels(path, f.timestamp_ns + 1, levels_);
+    for (int i = 0; i < early_count; ++i) {
+      const detect::HistoryLevel& h = levels_[static_cast<std::size_t>(i)];
+      history_[static_cast<std::size_t>(i)] = {h.t_ns, h.level};
+      history_sigma_[static_cast<std::size_t>(i)] = h.sigma;
+      if (h.t_ns < own[0].t_ns) early = i + 1;
+    }
+  };
+  // The series: the history's early part, then the track's own; times oldest first.
+  auto at = [&](int i) {
+    return i < early ? history_[static_cast<std::size_t>(i)].t_ns : own[i - early].t_ns;
+  };
+  // How many of the newest samples span `periods` code periods (or as many as there are).
+  auto newest = [&](int periods) {
+    const int total = early + live;
+    const double span = period * periods;
+    const std::int64_t last = at(total - 1);
+    int n = 0;
+    while (n < total && static_cast<double>(last - at(total - 1 - n)) < span - 0.5 * frame_ns_) ++n;
     return n;
   };
-  // Soft-limit the levels through tanh((level - off) / scale), scale half the usual on level
-  // (the upper quartile) but at least 3 sigma: an on chip at the usual level and one twice as
-  // bright (scintillation, a spot sliding across pixels) both read as on, so the decoder's
-  // mid-range threshold is not pulled up by the brightest frames; noise stays small and linear.
+  // The newest n samples, soft-limited part by part into scratch_.
   auto attempt = [&](int n, int periods) -> std::optional<codebook::WindowMatch> {
-    float off = 0, upper = 0;
-    if (!off_level(t, n, &off, &upper)) return std::nullopt;
-    for (int i = 0; i < n; ++i) {
-      const int k = (t.head - n + i + 2 * kHistory) % kHistory;
-      const codebook::FrameSample& h = t.history[static_cast<std::size_t>(k)];
-      const float scale =
-          std::max(3.0f * t.sigma[static_cast<std::size_t>(k)], 0.5f * (upper - off));
-      scratch_[static_cast<std::size_t>(i)] = {h.t_ns, std::tanh((h.level - off) / scale)};
+    const int start = early + live - n;
+    int w = 0;
+    if (start < early) {
+      // The early part against all of the history's levels (a period or more of them).
+      if (!soft_limit(history_.data() + start, history_sigma_.data() + start, early - start,
+                      history_.data(), early_count, scratch_.data()))
+        return std::nullopt;
+      w = early - start;
+      ++stats_.history_decodes;
     }
-    ++stats_.decodes;
-    auto m = frames_.decode(std::span<const codebook::FrameSample>(scratch_.data(), n), periods);
-    if (!m || m->chip.confidence < config_.min_confidence ||
-        m->chip.distance > config_.max_chip_errors)
+    const int from = std::max(start, early) - early;  // the track's own part: own[from, live)
+    if (!soft_limit(own + from, window_sigma_.data() + from, live - from, own + from, live - from,
+                    scratch_.data() + w))
       return std::nullopt;
-    return m;
+    return decode_soft(scratch_.data(), n, periods);
   };
+  const double own_span = static_cast<double>(own[live - 1].t_ns - own[0].t_ns);
+  if (own_span < period - 2.5 * frame_ns_) load_history();
+  const int n1 = newest(1);
+  if (static_cast<double>(at(early + live - 1) - at(early + live - n1)) < period - 2.5 * frame_ns_)
+    return;
+  t.samples_since_decode = 0;
   // The last period first: a new track's first samples (before its position and background
   // settled) leave it within a period. Before an ID, when that fails, the last decode_periods
   // periods folded onto one: a chip faded in one period is averaged with the others. (Two words
   // per attempt at most: twice the per-window false-decode figure.)
-  const int n1 = newest(1);
-  const std::int64_t t_first = t.history[(t.head - n1 + 2 * kHistory) % kHistory].t_ns;
-  if (static_cast<double>(t_last - t_first) < period - 2.5 * frame_ns_) return;
-  t.samples_since_decode = 0;
   auto m = attempt(n1, 1);
   if (!m && !t.identified && config_.decode_periods > 1) {
+    if (own_span < config_.decode_periods * period - 0.5 * frame_ns_) load_history();
     const int n = newest(config_.decode_periods);
     if (n > n1 + period_frames / 2) m = attempt(n, config_.decode_periods);
   }
-  if (!m) return;
+  if (m) accept(t, *m);
+}
+
+void BeaconTracker::accept(Track& t, const codebook::WindowMatch& m) noexcept {
   ++stats_.accepted;
-  if (t.identified && m->chip.id != t.id) {
+  if (t.identified && m.chip.id != t.id) {
     t.active = false;
     ++stats_.dropped_id_change;
     return;
@@ -782,7 +898,7 @@ void BeaconTracker::try_decode(Track& t) noexcept {
   if (!t.identified) {
     // One track per beacon: a second track holding the same ID nearby is a split region.
     for (const Track& o : tracks_) {
-      if (&o == &t || !o.active || !o.identified || o.id != m->chip.id) continue;
+      if (&o == &t || !o.active || !o.identified || o.id != m.chip.id) continue;
       if (std::hypot(o.x - t.x, o.y - t.y) < 3 * config_.gate_px) {
         t.active = false;
         ++stats_.dropped_duplicate;
@@ -791,15 +907,16 @@ void BeaconTracker::try_decode(Track& t) noexcept {
     }
   }
   t.identified = true;
-  t.id = m->chip.id;
-  t.confidence = m->chip.confidence;
-  t.chip0_t_ns = m->chip0_t_ns;
+  t.id = m.chip.id;
+  t.confidence = m.chip.confidence;
+  t.chip0_t_ns = m.chip0_t_ns;
   ++t.decodes;
 }
 
 std::span<const Observation> BeaconTracker::update(const source::FrameView& f,
                                                    std::span<const detect::Region> regions,
-                                                   const detect::ImageShift& shift) noexcept {
+                                                   const detect::ImageShift& shift,
+                                                   const detect::BlockHistory* history) noexcept {
   stats_ = {};
   observation_count_ = 0;
   if (std::abs(shift.dx_px) + std::abs(shift.dy_px) > kShakingPx) {
@@ -903,7 +1020,7 @@ std::span<const Observation> BeaconTracker::update(const source::FrameView& f,
       t.active = false;
       continue;
     }
-    try_decode(t);
+    try_decode(t, f, history);
     if (!t.active) continue;
     ++t.age;
     if (!t.identified && t.age >= config_.probation_frames && t.flips < config_.min_flips) {

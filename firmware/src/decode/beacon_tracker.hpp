@@ -18,6 +18,12 @@
 // samples of the last code period go through codebook::FrameDecoder (any start phase, dropped
 // frames, drift); before an ID, when they do not decode, those of the last decode_periods periods
 // folded onto one (a chip faded by scintillation in one period is averaged with the others).
+// Before an ID, where the track's own samples do not reach back a whole window, the window starts
+// with the spot's levels in the detector's kept frames before the track was born
+// (detect::BlockHistory: block photometry along the spot's path), each part soft-limited against
+// its own off and on levels: a faint beacon the detector finds 15-60 frames after it came into
+// view is decoded once it has been in view for a period. Only tracks whose own samples blink (a
+// usual on level 4 sigma above the off level, after 12 samples) are decoded that way.
 // Samples are soft-limited first, tanh((level - off) / max(3 sigma, half the usual on level)), so
 // that scintillation's bright frames do not pull the decoder's mid-range threshold above the
 // faded ones. An ID is accepted when the decode's confidence and corrected-chip count pass the
@@ -50,6 +56,7 @@
 
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -128,12 +135,13 @@ struct TrackerStats {
   int dropped_duplicate = 0;
   int dropped_unmodulated = 0;  // tracks that never blinked like a beacon (glints)
   int births = 0;
-  int on_samples = 0;     // identified tracks' samples classified on
-  int unclassified = 0;   // identified tracks' samples between the on and off levels
-  int fits_rejected = 0;  // on samples whose fit failed or was not significant
-  int no_background = 0;  // on samples before an off sample filled the background
-  int ring_clipped = 0;   // samples with ring pixels left out (a glint, a bright spot's wings)
-  int pair_fits = 0;      // fits of the spot together with a light beside it
+  int on_samples = 0;       // identified tracks' samples classified on
+  int unclassified = 0;     // identified tracks' samples between the on and off levels
+  int fits_rejected = 0;    // on samples whose fit failed or was not significant
+  int no_background = 0;    // on samples before an off sample filled the background
+  int ring_clipped = 0;     // samples with ring pixels left out (a glint, a bright spot's wings)
+  int pair_fits = 0;        // fits of the spot together with a light beside it
+  int history_decodes = 0;  // decode attempts on the detector's history (young tracks)
 };
 
 class BeaconTracker {
@@ -150,9 +158,13 @@ class BeaconTracker {
   // previous frame (FrameDifferencer::shift(); zero without motion compensation): every track
   // moves with it before it is associated and sampled. Returns the identified observations
   // (valid until the next call). Never allocates, never throws.
+  // history (the detector's, FrameDifferencer::history(); may be null): a track younger than a
+  // code period is decoded from its spot's levels in the detector's last frames, so its first
+  // decode needs the beacon to have been in view for a period, not the track to have lived one.
   std::span<const Observation> update(const source::FrameView& frame,
                                       std::span<const detect::Region> regions,
-                                      const detect::ImageShift& shift = {}) noexcept;
+                                      const detect::ImageShift& shift = {},
+                                      const detect::BlockHistory* history = nullptr) noexcept;
 
   // The live tracks after the last update (identified or not).
   std::span<const TrackState> tracks() const { return {states_.data(), state_count_}; }
@@ -196,10 +208,22 @@ class BeaconTracker {
   void start_track(const detect::Region& r);
   void sample(Track& t, const source::FrameView& f) noexcept;
   void recentre(Track& t, int cx, int cy) noexcept;
-  void try_decode(Track& t) noexcept;
+  void try_decode(Track& t, const source::FrameView& f,
+                  const detect::BlockHistory* history) noexcept;
+  // The samples' usual on level is clearly above their off level (a beacon's, not a glint's).
+  bool blinks(const codebook::FrameSample* samples, const float* sigma, int n) noexcept;
+  // n samples soft-limited against the off and on levels of n_ref reference samples, into out.
+  bool soft_limit(const codebook::FrameSample* samples, const float* sigma, int n,
+                  const codebook::FrameSample* ref, int n_ref, codebook::FrameSample* out) noexcept;
+  // One decode of n soft samples over `periods` code periods: the match when it passes the
+  // acceptance thresholds.
+  std::optional<codebook::WindowMatch> decode_soft(const codebook::FrameSample* soft, int n,
+                                                   int periods) noexcept;
+  void accept(Track& t, const codebook::WindowMatch& m) noexcept;
   void common_motion() noexcept;
   double jitter_px() const noexcept;
   bool off_level(const Track& t, int n, float* off, float* upper) noexcept;
+  bool off_level(const codebook::FrameSample* samples, int n, float* off, float* upper) noexcept;
   enum class CodeState { kUnknown, kOn, kOff };
   CodeState code_state(const Track& t, std::int64_t t_ns, std::int64_t exposure_ns) const noexcept;
   // A sample's state (false: neither clearly; *glint: far above the usual on level).
@@ -212,6 +236,11 @@ class BeaconTracker {
   std::vector<Track> tracks_;
   std::uint32_t next_serial_ = 1;
   std::vector<codebook::FrameSample> scratch_;
+  std::vector<codebook::FrameSample> window_;  // a decode's own samples, oldest first
+  std::vector<float> window_sigma_;
+  std::vector<detect::HistoryLevel> levels_;    // a young track's levels from the history
+  std::vector<codebook::FrameSample> history_;  // the same as decoder samples, and their sigmas
+  std::vector<float> history_sigma_;
   std::vector<float> sort_scratch_;
   std::array<Observation, kMaxObservations> observations_{};
   std::size_t observation_count_ = 0;

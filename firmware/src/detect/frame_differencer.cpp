@@ -21,7 +21,8 @@ FrameDifferencer::FrameDifferencer(int full_width, int full_height, int bit_dept
       full_h_(full_height),
       bit_depth_(bit_depth),
       config_(config),
-      motion_(full_width, full_height, bit_depth, config.motion) {
+      motion_(full_width, full_height, bit_depth, config.motion),
+      history_(config.history_bytes, config.history_frames, config.noise) {
   if (full_width < 2 || full_height < 2 || full_width > 16384 || full_height > 16384)
     throw std::invalid_argument("sensor size " + std::to_string(full_width) + "x" +
                                 std::to_string(full_height) + " out of range");
@@ -325,6 +326,20 @@ void FrameDifferencer::recentre(int kx, int ky) noexcept {
   offset_y_ += 2 * ky;
   previous_blocks_.x -= kx;
   previous_blocks_.y -= ky;
+  history_.shift_reference(kx, ky);
+}
+
+// This frame's block sums (S', now this frame's) into the history.
+void FrameDifferencer::keep_history(const source::FrameView& f, int by0, int by1, int bx0,
+                                    int bx1) noexcept {
+  const int w = bx1 - bx0;
+  std::uint16_t* d = history_.push({bx0, by0, w, by1 - by0, offset_x_, offset_y_, f.timestamp_ns,
+                                    f.line_time_ns, f.exposure_ns, f.window.y});
+  if (d == nullptr) return;
+  for (int by = by0; by < by1; ++by) {
+    const auto src = prev_.begin() + static_cast<std::ptrdiff_t>(index(bx0, by));
+    std::copy(src, src + w, d + static_cast<std::ptrdiff_t>(by - by0) * w);
+  }
 }
 
 std::span<const Region> FrameDifferencer::process(const source::FrameView& f) noexcept {
@@ -395,6 +410,7 @@ std::span<const Region> FrameDifferencer::process(const source::FrameView& f) no
   have_previous_ = true;
   previous_blocks_ = {bx0, by0, bx1 - bx0, by1 - by0};
   ++frame_count_;
+  keep_history(f, by0, by1, bx0, bx1);
   label(by0, by1, bx0, bx1);
   return {regions_.data(), static_cast<std::size_t>(region_count_)};
 }

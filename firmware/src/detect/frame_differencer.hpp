@@ -47,6 +47,7 @@
 #include <span>
 #include <vector>
 
+#include "detect/block_history.hpp"
 #include "detect/detector_config.hpp"
 #include "detect/global_motion.hpp"
 #include "source/frame.hpp"
@@ -64,6 +65,13 @@ struct DifferencerConfig {
   // shutter it costs acquisitions (correct ID within 0.5 s 0.67 -> 0.33); see docs/detection.md.
   bool reject_one_frame_events = false;
   MotionConfig motion;  // global motion compensation (on by default)
+  // The last frames' block sums kept for the tracker (detect/block_history.hpp): a beacon found
+  // late is decoded from the frames before it was found. 10 MiB holds the 144 frames of two
+  // code periods (at 2 frames a chip) of the default 1456x96 band (lpsd's RSS grows by 10 MiB a
+  // camera), 13 full 1456x1088 frames (which cannot decode 300-fps beacons anyway). With 8 MiB
+  // (117 frames) the default pass's faintest beacon took 0.83 s instead of 0.47. 0: none.
+  std::size_t history_bytes = std::size_t{10} << 20;
+  int history_frames = 144;  // at most this many frames (two code periods and a few)
 };
 
 // How the image moved this frame relative to the previous one (content at p then is at p + d
@@ -120,10 +128,13 @@ class FrameDifferencer {
   // This frame's image motion (zero with motion compensation off).
   const ImageShift& shift() const { return shift_; }
   const DifferencerConfig& config() const { return config_; }
+  // The block sums of the last frames, this one the newest (config().history_bytes).
+  const BlockHistory& history() const { return history_; }
   // Forget all history (e.g. after a stall): the next frame starts afresh everywhere.
   void reset() {
     have_previous_ = false;
     motion_.reset();
+    history_.clear();
   }
 
   // Block-level state for tests and tools: the running mean |dS| and threshold, DN.
@@ -146,6 +157,7 @@ class FrameDifferencer {
   void track_motion(const source::FrameView& f) noexcept;
   void recentre(int kx, int ky) noexcept;
   void label(int by0, int by1, int bx0, int bx1) noexcept;
+  void keep_history(const source::FrameView& f, int by0, int by1, int bx0, int bx1) noexcept;
 
   int full_w_, full_h_, bit_depth_;
   DifferencerConfig config_;
@@ -167,6 +179,7 @@ class FrameDifferencer {
   std::vector<std::uint16_t> cur_;        // this frame's S (neighbourhood test)
   std::vector<std::uint16_t> scratch_;    // 4 rows: vertical min / max of S' and S (+2 edges)
   GlobalMotion motion_;
+  BlockHistory history_;
   double motion_x_ = 0, motion_y_ = 0;  // accumulated image motion, pixels
   int offset_x_ = 0, offset_y_ = 0;     // whole pixels: image = reference + offset
   int anchor_x_ = 0, anchor_y_ = 0;     // offset - round(accumulated motion): recentring

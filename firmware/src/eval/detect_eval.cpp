@@ -111,9 +111,14 @@ nlohmann::json to_json(const DetectEvalResult& r) {
   j["timeouts"] = r.timeouts;
   j["errors"] = r.errors;
   j["window_changes"] = r.window_changes;
-  j["tracker"] = {{"on_samples", r.on_samples},       {"unclassified", r.unclassified},
-                  {"fits_rejected", r.fits_rejected}, {"no_background", r.no_background},
-                  {"ring_clipped", r.ring_clipped},   {"pair_fits", r.pair_fits}};
+  j["tracker"] = {{"on_samples", r.on_samples},
+                  {"unclassified", r.unclassified},
+                  {"fits_rejected", r.fits_rejected},
+                  {"no_background", r.no_background},
+                  {"ring_clipped", r.ring_clipped},
+                  {"pair_fits", r.pair_fits},
+                  {"births", r.births},
+                  {"history_decodes", r.history_decodes}};
   j["pipeline_ms_per_frame"] = r.pipeline_ms_per_frame;
   return j;
 }
@@ -183,7 +188,7 @@ DetectEvalResult run_detect_eval(const DetectEvalConfig& config) {
     }
     const auto t0 = std::chrono::steady_clock::now();
     const auto regions = detector.process(view);
-    const auto obs = tracker.update(view, regions, detector.shift());
+    const auto obs = tracker.update(view, regions, detector.shift(), &detector.history());
     pipeline_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (config.window_control) {
       const source::Window w = windows.update(tracker.tracks());
@@ -229,6 +234,8 @@ DetectEvalResult run_detect_eval(const DetectEvalConfig& config) {
     r.no_background += ts.no_background;
     r.ring_clipped += ts.ring_clipped;
     r.pair_fits += ts.pair_fits;
+    r.births += ts.births;
+    r.history_decodes += ts.history_decodes;
     const sim::FrameTruth& truth = camera.truth();
     const std::int64_t t_ns = view.timestamp_ns;
     for (const sim::BeaconTruth& bt : truth.beacons) {

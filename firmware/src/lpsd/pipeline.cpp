@@ -250,7 +250,8 @@ bool Pipeline::process(const source::FrameView& frame, std::size_t source_index)
   if (epoch_end_ns_ < 0) epoch_end_ns_ = next_boundary(frame.timestamp_ns);
 
   const auto regions = fe.detector->process(frame);
-  const auto observations = fe.tracker->update(frame, regions, fe.detector->shift());
+  const auto observations =
+      fe.tracker->update(frame, regions, fe.detector->shift(), &fe.detector->history());
   fe.last = observations;
   for (const decode::Observation& o : observations) {
     ++stats_.observations;

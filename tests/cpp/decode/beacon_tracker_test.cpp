@@ -4,11 +4,13 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdio>
 #include <map>
 #include <set>
+#include <vector>
 
 #include "blink_scene.hpp"
 #include "codebook/chip_decoder.hpp"
@@ -47,13 +49,15 @@ struct Pipeline {
     t.noise = {n.dn_per_e, n.read_noise_dn, n.black_dn};
     return t;
   }
+  // As lpsd runs it: with the detector's history for young tracks (history = false: without).
   std::span<const Observation> step(const source::FrameView& v) {
     const auto regions = det.process(v);
-    return tracker.update(v, regions, det.shift());
+    return tracker.update(v, regions, det.shift(), history ? &det.history() : nullptr);
   }
 
   detect::FrameDifferencer det;
   BeaconTracker tracker;
+  bool history = true;
 };
 
 TEST(BeaconTracker, DecodesTheRightIdFromEveryStartPhase) {
@@ -590,6 +594,56 @@ TEST(BeaconTracker, AnIdentifiedBeaconKeepsItsTrackThroughAShortDarkness) {
       EXPECT_LE(first_after, 60) << "seed 97";
     }
   }
+}
+
+// A faint beacon's modulation takes the detector's running mean over its threshold tens of
+// frames after the beacon came into view; decoded from the detector's history of those frames it
+// is identified once it has been in view for a code period (70 frames), not once its track has
+// lived one. Faint beacons (SNR ~7 in a 3x3 aperture, found in frames 7-22) from first light, 8
+// seeds, the same frames with and without the history.
+TEST(BeaconTracker, AFaintBeaconFoundLateIsIdentifiedAPeriodAfterItCameIntoView) {
+  test::SceneConfig c;
+  c.width = 64;
+  c.height = 48;
+  std::vector<int> with, without;
+  int gain = 0;
+  for (int seed = 0; seed < 8; ++seed) {
+    c.seed = 700 + static_cast<std::uint64_t>(seed);
+    const std::uint32_t id = 40u + static_cast<std::uint32_t>(seed) * 97u;
+    int first[2] = {-1, -1}, birth = -1;
+    for (const bool history : {true, false}) {
+      test::BlinkScene scene(c, book());
+      scene.spots.push_back({.id = id,
+                             .x = 30.3 + 0.1 * seed,
+                             .y = 22.6,
+                             .signal_e = 1000,
+                             .clock_offset_s = 0.37 * seed});
+      Pipeline p(c);
+      p.history = history;
+      for (int i = 0; i < 400 && first[history] < 0; ++i) {
+        const auto obs = p.step(scene.render(static_cast<std::uint64_t>(i)));
+        if (birth < 0 && !p.tracker.tracks().empty()) birth = i;
+        for (const Observation& o : obs) {
+          ASSERT_EQ(o.id, id) << "seed " << c.seed;
+          first[history] = i;
+        }
+      }
+      ASSERT_GE(first[history], 0) << "seed " << c.seed << (history ? "" : " without history");
+    }
+    std::printf("seed %llu: track born in frame %d, identified in frame %d (without history %d)\n",
+                static_cast<unsigned long long>(c.seed), birth, first[1], first[0]);
+    EXPECT_LE(first[1], first[0]) << "seed " << c.seed;
+    with.push_back(first[1]);
+    without.push_back(first[0]);
+    gain += first[0] - first[1];
+  }
+  std::sort(with.begin(), with.end());
+  std::sort(without.begin(), without.end());
+  std::printf("median frame of the first ID: %d with the history, %d without\n", with[4],
+              without[4]);
+  // A period is 70 frames; the target is 0.25 s (75 frames) median.
+  EXPECT_LE(with[4], 80);
+  EXPECT_GE(gain, 4 * static_cast<int>(with.size()));
 }
 
 TEST(BeaconTracker, TrackThatChangesIdIsDropped) {
