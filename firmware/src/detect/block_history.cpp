@@ -104,6 +104,10 @@ void BlockHistory::read(const SpotPath& spot, int ox, int oy, std::int64_t befor
 int BlockHistory::levels(const SpotPath& spot, std::int64_t before_ns,
                          std::span<HistoryLevel> out) const noexcept {
   if (count_ == 0 || out.empty()) return 0;
+  // A position or velocity that is not a pixel's (non-finite, or beyond any sensor) reads nothing.
+  for (const double v : {spot.x, spot.y, spot.vx_px_s, spot.vy_px_s}) {
+    if (!(std::abs(v) < 1e6)) return 0;
+  }
   // The frames to read, oldest first: the newest out.size() of those exposed before before_ns.
   int n = 0;
   for (int i = 0; i < count_; ++i) {

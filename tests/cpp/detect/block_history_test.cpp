@@ -90,6 +90,10 @@ TEST(BlockHistory, KeepsTheNewestFramesItHasRoomFor) {
   push(h, big, 8'000'000);
   EXPECT_EQ(h.frames(), 1);
   EXPECT_EQ(h.capacity_frames(), 1);
+  EXPECT_EQ(h.levels({21.0, 11.0, 0, 0, 9'000'000}, 9'000'000, out), 1);
+  // A position or velocity that is no pixel's reads nothing.
+  EXPECT_EQ(h.levels({std::nan(""), 11.0, 0, 0, 9'000'000}, 9'000'000, out), 0);
+  EXPECT_EQ(h.levels({21.0, 11.0, 1e300, 0, 9'000'000}, 9'000'000, out), 0);
   h.clear();
   EXPECT_EQ(h.levels({21.0, 11.0, 0, 0, 9'000'000}, 9'000'000, out), 0);
   // No room for one frame: nothing is kept.
