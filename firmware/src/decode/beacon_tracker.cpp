@@ -906,6 +906,14 @@ void BeaconTracker::accept(Track& t, const codebook::WindowMatch& m) noexcept {
       }
     }
   }
+  // Before the ID the lit position's velocity comes from 3x3 centroids, which a faint beacon on
+  // the horizon's edge pulls (default pass: -30 px/s for a still beacon); once identified the
+  // track fits the spot, and that velocity would take its prediction out of its background
+  // patch's cover and the search onto the edge (the farthest beacon's first fit came 0.14 s
+  // after its ID). The velocity starts afresh from its prior; the fits learn a real one quickly.
+  if (!t.identified && t.lit.started())
+    t.lit.start(t.lit.x(), t.lit.y(), std::max(t.lit.position_sigma(), kCentroidBiasPx),
+                t.lit.t_ns());
   t.identified = true;
   t.id = m.chip.id;
   t.confidence = m.chip.confidence;

@@ -58,6 +58,28 @@ TEST(DetectEval, LowSunKeepsTheFramesThePhotonsShow) {
   EXPECT_GE(rate(r.detected, r.beacon_frames), 0.95);
 }
 
+// The default pass (beacons at 65-370 m, the farthest at S/B 0.5-0.6 and scintillating): every
+// beacon gives an identified position within 0.5 s, half of them within 0.25 s. The faint ones'
+// modulation reaches the detector's threshold 15-60 frames after they came into view, so their
+// first windows start with the detector's history (median 0.327 s without); and a beacon on the
+// horizon is fitted soon after its ID because its track's velocity starts afresh there (the
+// farthest beacon's first fit came 0.14 s after its ID, at 0.513 s, without).
+TEST(DetectEval, TheDefaultPassIdentifiesEveryBeaconWithinHalfASecond) {
+  const DetectEvalResult r = run("default");
+  EXPECT_EQ(r.wrong_ids, 0);
+  EXPECT_EQ(r.ghost_ids, 0);
+  EXPECT_EQ(r.mislocated, 0);
+  // Its far beacons' fits 5 sigma off: 2 in 8,542 over 3000 frames, 1 in these 703.
+  EXPECT_LE(r.outliers_5sigma * 500, r.correct);
+  EXPECT_EQ(r.beacons_scored, 8);
+  EXPECT_EQ(r.beacons_within_half_s, r.beacons_scored);
+  ASSERT_TRUE(r.centroid_rmse_px && r.centroid_crlb_px);
+  EXPECT_LT(*r.centroid_rmse_px, 1.5 * *r.centroid_crlb_px);
+  ASSERT_EQ(r.acquisition_s.size(), static_cast<std::size_t>(r.beacons_scored));
+  EXPECT_LE(r.acquisition_s[r.acquisition_s.size() / 2 - 1], 0.25);  // sorted: the lower median
+  EXPECT_GE(rate(r.visible_detected, r.visible_frames), 0.98);
+}
+
 // Noon at 25-200 m with the bandpass filter and 25-100 m without (50 us exposure): every
 // beacon-frame, and the ID within a code period and a few frames (0.25 s; a period is 0.233 s).
 // A young track's off level comes from its off frames even when it is born in a long lit run.
