@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdint>
 #include <string>
 
 namespace lps::eval {
@@ -21,12 +22,13 @@ double rate(std::int64_t n, std::int64_t d) {
   return d > 0 ? static_cast<double>(n) / static_cast<double>(d) : 0.0;
 }
 
-void expect_clean(const DetectEvalResult& r) {
+// correct_per_outlier: at least this many correct observations for each one 5 sigma off.
+void expect_clean(const DetectEvalResult& r, std::int64_t correct_per_outlier = 1000) {
   EXPECT_EQ(r.wrong_ids, 0);
   EXPECT_EQ(r.ghost_ids, 0);
   EXPECT_EQ(r.mislocated, 0);
   // The reported sigmas are honest: an observation 5 of them off is rare.
-  EXPECT_LE(r.outliers_5sigma * 1000, r.correct);
+  EXPECT_LE(r.outliers_5sigma * correct_per_outlier, r.correct);
   EXPECT_GT(r.beacons_scored, 0);
   EXPECT_EQ(r.beacons_within_half_s, r.beacons_scored);
   ASSERT_TRUE(r.centroid_rmse_px && r.centroid_crlb_px);
@@ -66,15 +68,9 @@ TEST(DetectEval, LowSunKeepsTheFramesThePhotonsShow) {
 // farthest beacon's first fit came 0.14 s after its ID, at 0.513 s, without).
 TEST(DetectEval, TheDefaultPassIdentifiesEveryBeaconWithinHalfASecond) {
   const DetectEvalResult r = run("default");
-  EXPECT_EQ(r.wrong_ids, 0);
-  EXPECT_EQ(r.ghost_ids, 0);
-  EXPECT_EQ(r.mislocated, 0);
   // Its far beacons' fits 5 sigma off: 2 in 8,542 over 3000 frames, 1 in these 703.
-  EXPECT_LE(r.outliers_5sigma * 500, r.correct);
+  expect_clean(r, 500);
   EXPECT_EQ(r.beacons_scored, 8);
-  EXPECT_EQ(r.beacons_within_half_s, r.beacons_scored);
-  ASSERT_TRUE(r.centroid_rmse_px && r.centroid_crlb_px);
-  EXPECT_LT(*r.centroid_rmse_px, 1.5 * *r.centroid_crlb_px);
   ASSERT_EQ(r.acquisition_s.size(), static_cast<std::size_t>(r.beacons_scored));
   EXPECT_LE(r.acquisition_s[r.acquisition_s.size() / 2 - 1], 0.25);  // sorted: the lower median
   EXPECT_GE(rate(r.visible_detected, r.visible_frames), 0.98);
