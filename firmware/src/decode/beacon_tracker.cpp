@@ -53,6 +53,7 @@ constexpr int kEdgeOffsetPx = 2;
 // A track younger than a code period is decoded from the detector's history once it has sampled
 // its spot this many frames (the off level's minimum: its position has settled on the spot).
 constexpr int kMinHistoryDecodeSamples = 12;
+// and its usual on level stands this many of its sigmas above its off level (it blinks).
 constexpr float kMinHistoryDecodeZ = 4.0f;
 }  // namespace
 
@@ -745,15 +746,6 @@ void BeaconTracker::common_motion() noexcept {
   }
 }
 
-// Soft-limit the levels through tanh((level - off) / scale), scale half the usual on level (the
-// upper quartile) but at least 3 sigma: an on chip at the usual level and one twice as bright
-// (scintillation, a spot sliding across pixels) both read as on, so the decoder's mid-range
-// threshold is not pulled up by the brightest frames; noise stays small and linear.
-// Soft-limit levels through tanh((level - off) / scale) against the off level and usual on level
-// (upper quartile) of the reference samples, scale half the usual on level but at least 3 sigma:
-// an on chip at the usual level and one twice as bright (scintillation, a spot sliding across
-// pixels) both read as on, so the decoder's mid-range threshold is not pulled up by the brightest
-// frames; noise stays small and linear.
 // A track's own samples look like a beacon's: their usual on level (upper quartile) is clearly
 // above their off level, kMinHistoryDecodeZ of their median sigma, as an on frame is classified.
 // A glint's or noise's track (one bright frame, or none) does not, and is not decoded from the
@@ -769,6 +761,11 @@ bool BeaconTracker::blinks(const codebook::FrameSample* samples, const float* si
   return upper - off > kMinHistoryDecodeZ * v[n / 2];
 }
 
+// Soft-limit levels through tanh((level - off) / scale) against the off level and usual on level
+// (upper quartile) of the reference samples, scale half the usual on level but at least 3 sigma:
+// an on chip at the usual level and one twice as bright (scintillation, a spot sliding across
+// pixels) both read as on, so the decoder's mid-range threshold is not pulled up by the brightest
+// frames; noise stays small and linear.
 bool BeaconTracker::soft_limit(const codebook::FrameSample* samples, const float* sigma, int n,
                                const codebook::FrameSample* ref, int n_ref,
                                codebook::FrameSample* out) noexcept {
@@ -854,19 +851,16 @@ void BeaconTracker::try_decode(Track& t, const source::FrameView& f,
   // The newest n samples, soft-limited part by part into scratch_.
   auto attempt = [&](int n, int periods) -> std::optional<codebook::WindowMatch> {
     const int start = early + live - n;
-    int w = 0;
-    if (start < early) {
-      // The early part against all of the history's levels (a period or more of them).
-      if (!soft_limit(history_.data() + start, history_sigma_.data() + start, early - start,
-                      history_.data(), early_count, scratch_.data()))
-        return std::nullopt;
-      w = early - start;
-      ++stats_.history_decodes;
-    }
+    const int w = std::max(early - start, 0);  // samples from the history
+    // The early part against all of the history's levels (a period or more of them).
+    if (w > 0 && !soft_limit(history_.data() + start, history_sigma_.data() + start, w,
+                             history_.data(), early_count, scratch_.data()))
+      return std::nullopt;
     const int from = std::max(start, early) - early;  // the track's own part: own[from, live)
     if (!soft_limit(own + from, window_sigma_.data() + from, live - from, own + from, live - from,
                     scratch_.data() + w))
       return std::nullopt;
+    if (w > 0) ++stats_.history_decodes;
     return decode_soft(scratch_.data(), n, periods);
   };
   const double own_span = static_cast<double>(own[live - 1].t_ns - own[0].t_ns);

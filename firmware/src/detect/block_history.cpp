@@ -118,8 +118,8 @@ int BlockHistory::levels(const SpotPath& spot, std::int64_t before_ns,
   // The spot's position is known to a block or so (a region's centroid sits at a block's centre
   // when it is one block), it may lie across a block's edge, and a young track's velocity is
   // uncertain by more than it takes to leave a core in a period: of the four cores round the spot,
-  // on its path and standing still, the one whose level varies most over the frames is where the
-  // beacon blinks.
+  // each on its path and standing still, the one whose level varies most over the frames is where
+  // the beacon blinks.
   SpotPath best = spot;
   int best_x = 0, best_y = 0;
   double best_var = -1;
