@@ -48,7 +48,9 @@ def scenario(
         )
     if shuttle_s > 0:
         head, tail = text.split("  trajectory:\n", 1)
-        rest = [ln for ln in tail.split("\n") if not ln.strip().startswith(("waypoints", "- {t_s"))]
+        # The shuttle's own path, without the pass's braking (its 0.01 s segments are shorter).
+        skip = ("waypoints", "- {t_s", "blend_s", "# Braking")
+        rest = [ln for ln in tail.split("\n") if not ln.strip().startswith(skip)]
         wps, t, yaw = [(0.0, 0, 0.0)], 0.0, 0.0
         while t < shuttle_s + 140:
             for x_end in (200, 0):  # drive the pass, then turn in place in 6 s

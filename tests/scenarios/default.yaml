@@ -50,6 +50,8 @@ atmosphere:
 vehicle:
   T_body_camera: {position_m: [1.0, 0, 2.5], rpy_deg: [0, 0, 0]}
   trajectory:
+    # Braking to a stop at the end of the pass at 1.7 m/s^2 (59-61 s), not at once.
+    blend_s: 2.0
     waypoints:
       - {t_s: 0, position_m: [0, 80, 0], rpy_deg: [0, 0, 0]}
       - {t_s: 60, position_m: [200, 80, 0], rpy_deg: [0, 0, 0]}

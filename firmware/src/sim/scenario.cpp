@@ -419,7 +419,7 @@ void parse_vehicle(const Parser& p, const YAML::Node& n, Vehicle& v) {
       v.camera_rpy_deg = p.vec3(m["rpy_deg"], "vehicle.T_body_camera.rpy_deg", -360, 360);
   }
   if (const auto t = n["trajectory"]) {
-    p.check_map(t, "vehicle.trajectory", {"waypoints", "interpolate"});
+    p.check_map(t, "vehicle.trajectory", {"waypoints", "interpolate", "blend_s"});
     if (t["interpolate"])
       v.trajectory.hold = p.choice(t["interpolate"], "vehicle.trajectory.interpolate",
                                    {"linear", "hold"}) == "hold";
@@ -438,6 +438,19 @@ void parse_vehicle(const Parser& p, const YAML::Node& n, Vehicle& v) {
       if (!v.trajectory.waypoints.empty() && wp.t_s <= v.trajectory.waypoints.back().t_s)
         p.fail(w[i]["t_s"] ? w[i]["t_s"] : w[i], k + ".t_s", "waypoint times must ascend");
       v.trajectory.waypoints.push_back(wp);
+    }
+    if (const auto b = t["blend_s"]) {
+      v.trajectory.blend_s = p.number(b, "vehicle.trajectory.blend_s", 0, 3600);
+      if (v.trajectory.hold && v.trajectory.blend_s > 0)
+        p.fail(b, "vehicle.trajectory.blend_s", "a held trajectory has no motion to blend");
+      const auto& wps = v.trajectory.waypoints;
+      for (std::size_t i = 1; i < wps.size(); ++i)
+        if (wps[i].t_s - wps[i - 1].t_s < v.trajectory.blend_s) {
+          std::ostringstream m;
+          m << "longer than the " << wps[i].t_s - wps[i - 1].t_s << " s between waypoints " << i - 1
+            << " and " << i << " (blends must not overlap)";
+          p.fail(b, "vehicle.trajectory.blend_s", m.str());
+        }
     }
   }
 }

@@ -206,6 +206,10 @@ struct Waypoint {
 struct Trajectory {
   std::vector<Waypoint> waypoints;  // one waypoint: a static pose
   bool hold = false;  // true: each pose holds until the next waypoint's time (static poses)
+  // > 0: each change of velocity and rotation rate at a waypoint after the first is spread over
+  // blend_s seconds centred on it, at constant acceleration (the last waypoint: braking to a
+  // stop); 0: the changes are instantaneous. Not with hold. trajectory.hpp has the method.
+  double blend_s = 0;
 };
 
 // A bumped mount, for the drift monitor's tests: from start_s on, the simulated camera named

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include "sim/noise.hpp"
 
@@ -18,6 +19,34 @@ Eigen::Matrix3d exp_so3(const Eigen::Vector3d& w) {
   const double a = w.norm();
   if (a < 1e-15) return Eigen::Matrix3d::Identity();
   return Eigen::AngleAxisd(a, w / a).toRotationMatrix();
+}
+
+Eigen::Vector3d log_so3(const Eigen::Matrix3d& R) {
+  const Eigen::AngleAxisd aa(R);
+  return aa.angle() * aa.axis();
+}
+
+// The pose within the blend about waypoints w[i] (method in trajectory.hpp): u = t - t_i, h the
+// blend's half width.
+resect::Pose blended(const std::vector<Waypoint>& w, std::size_t i, double u, double h) {
+  const Waypoint& a = w[i - 1];
+  const Waypoint& m = w[i];
+  const Eigen::Matrix3d Ra = rot_deg(a.rpy_deg), Rm = rot_deg(m.rpy_deg);
+  const double dt_in = m.t_s - a.t_s;
+  const Eigen::Vector3d v_in = (m.position_m - a.position_m) / dt_in;
+  const Eigen::Vector3d w_in = log_so3(Ra.transpose() * Rm) / dt_in;
+  Eigen::Vector3d v_out = Eigen::Vector3d::Zero(), w_out = Eigen::Vector3d::Zero();
+  if (i + 1 < w.size()) {
+    const Waypoint& b = w[i + 1];
+    const double dt_out = b.t_s - m.t_s;
+    v_out = (b.position_m - m.position_m) / dt_out;
+    w_out = log_so3(Rm.transpose() * rot_deg(b.rpy_deg)) / dt_out;
+  }
+  const double k_out = (u + h) * (u + h) / (4 * h), k_in = (u - h) * (u - h) / (4 * h);
+  resect::Pose pose;
+  pose.position_m = m.position_m + k_out * v_out - k_in * v_in;
+  pose.R_world_body = Rm * exp_so3(k_out * w_out - k_in * w_in);
+  return pose;
 }
 }  // namespace
 
@@ -41,7 +70,15 @@ TrajectoryModel::TrajectoryModel(const Vehicle& vehicle, const Vibration& vibrat
 resect::Pose TrajectoryModel::body_pose(double t_s) const {
   const auto& w = traj_.waypoints;
   resect::Pose pose;
-  if (w.size() == 1 || t_s <= w.front().t_s) {
+  const double h = 0.5 * traj_.blend_s;
+  // The first waypoint whose time is after t - h: if t lies within its blend, the blend's pose.
+  const auto next = std::upper_bound(w.begin(), w.end(), t_s - h,
+                                     [](double v, const Waypoint& p) { return v < p.t_s; });
+  const bool in_blend =
+      h > 0 && next != w.end() && next != w.begin() && t_s - next->t_s > -h && t_s - next->t_s < h;
+  if (in_blend) {
+    pose = blended(w, static_cast<std::size_t>(next - w.begin()), t_s - next->t_s, h);
+  } else if (w.size() == 1 || t_s <= w.front().t_s) {
     pose.R_world_body = rot_deg(w.front().rpy_deg);
     pose.position_m = w.front().position_m;
   } else if (t_s >= w.back().t_s) {

@@ -2,7 +2,7 @@
 # truth pixels, determinism, scenario errors, the named scenario set.
 lps_add_test(test_sim
   SOURCES photometry_test.cpp sensor_test.cpp timing_test.cpp truth_test.cpp scenario_test.cpp
-          source_test.cpp tilted_mirror_camera_test.cpp
+          source_test.cpp tilted_mirror_camera_test.cpp trajectory_test.cpp
   LIBS lps_sim lps_source lps_camera lps_codebook nlohmann_json::nlohmann_json)
 
 # lps-sim end to end: a short render writes a replay and truth; bad input exits non-zero.

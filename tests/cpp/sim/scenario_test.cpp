@@ -96,6 +96,14 @@ TEST(Scenario, BadFilesGiveClearErrors) {
                        "      - {t_s: 1, position_m: [0, 0, 0]}\n      - {t_s: 0.5, "
                        "position_m: [1, 0, 0]}\n"),
                "waypoints[1].t_s", "ascend");
+  expect_error(replace(good, "      - {t_s: 0, position_m: [0, 0, 0]}\n",
+                       "      - {t_s: 0, position_m: [0, 0, 0]}\n      - {t_s: 1.5, "
+                       "position_m: [1, 0, 0]}\n    blend_s: 2\n"),
+               "vehicle.trajectory.blend_s", "longer than the 1.5 s between waypoints 0 and 1");
+  expect_error(replace(good, "      - {t_s: 0, position_m: [0, 0, 0]}\n",
+                       "      - {t_s: 0, position_m: [0, 0, 0]}\n    interpolate: hold\n"
+                       "    blend_s: 1\n"),
+               "vehicle.trajectory.blend_s", "no motion to blend");
   try {
     load_scenario("/nonexistent/scenario.yaml");
     ADD_FAILURE();
