@@ -33,6 +33,11 @@ struct PipelineRun {
   // Each fused bearing of a validated epoch against the truth at its fix's time, whitened by its
   // square-root information: per beacon ID, the sum of |z|^2 (two tangent axes) and the count.
   std::map<std::uint32_t, std::pair<double, int>> bearing_z2;
+  struct Fix {
+    double t_s, h_err_m, h_sigma_m;
+  };
+  std::vector<Fix> collected;  // validated epochs after RunOptions::collect_from_s
+  int collected_epochs = 0;    // every epoch after it
 };
 
 struct RunOptions {
@@ -42,6 +47,10 @@ struct RunOptions {
   double gap_start_s = -1;       // camera frames lost from this time (a stalled loop) ...
   double gap_s = 0;              // ... for this long
   bool cold_start_line_fit = true;
+  std::vector<sim::Waypoint> waypoints{};  // non-empty: the vehicle's path instead of the pass's
+  double blend_s = 0;                      // with waypoints: the trajectory's blend
+  // Validated epochs from this time on are collected (time since the start, error, sigma).
+  double collect_from_s = 1e300;
 };
 
 PipelineRun run_default(double seconds, RunOptions opt) {
@@ -60,6 +69,10 @@ PipelineRun run_default(double seconds, RunOptions opt) {
   sim::Scenario s = sim::load_scenario(cfg.source.scenario);
   s.frames = static_cast<std::int64_t>(seconds * s.sensor.frame_rate_hz);
   s.sensor.rolling_shutter = opt.rolling_shutter;
+  if (!opt.waypoints.empty()) {
+    s.vehicle.trajectory.waypoints = opt.waypoints;
+    s.vehicle.trajectory.blend_s = opt.blend_s;
+  }
   sim::SyntheticCamera cam(s);
   const sim::TrajectoryModel truth(s.vehicle, s.scene.vibration, s.seed);
   const lpsd::DetectionParams det = lpsd::detection_params(s);
@@ -88,6 +101,8 @@ PipelineRun run_default(double seconds, RunOptions opt) {
     if (!closed) continue;
     const lpsd::EpochResult& e = p.epoch();
     ++r.epochs;
+    const double t_ref_s = 1e-9 * static_cast<double>(e.t_ref_ns - s.start_time_ns);
+    if (t_ref_s >= opt.collect_from_s) ++r.collected_epochs;
     r.utc_ns.push_back(e.utc_ns);
     switch (e.integrity) {
       case nmea::Integrity::kValidated:
@@ -132,6 +147,8 @@ PipelineRun run_default(double seconds, RunOptions opt) {
     r.max_validated_h_err_over_sigma = std::max(r.max_validated_h_err_over_sigma,
                                                 dh / e.state->position_sigma_m().head<2>().norm());
     r.sum_h2 += dh * dh;
+    if (t_ref_s >= opt.collect_from_s)
+      r.collected.push_back({t_ref_s, dh, e.state->position_sigma_m().head<2>().norm()});
     const double dyaw = resect::true_heading_deg(e.state->pose.R_world_body) -
                         resect::true_heading_deg(t.R_world_body);
     r.max_heading_err_deg = std::max(r.max_heading_err_deg, std::fabs(std::remainder(dyaw, 360.0)));
@@ -158,6 +175,35 @@ TEST(Pipeline, DefaultScenarioGivesValidatedCentimetreFixes) {
       "validated horizontal RMS %.2f cm, max %.2f cm (%.2f sigma), heading max %.4f deg\n",
       r.epochs, r.validated, r.degraded, r.coasting, r.no_fix, 100 * rms,
       100 * r.max_validated_h_err_m, r.max_validated_h_err_over_sigma, r.max_heading_err_deg);
+}
+
+// A tractor braking to a stop at the end of a pass (1.7 m/s^2, the default scenario's) keeps its
+// fixes validated through the stop, within their sigma. The constant-velocity filter lags a
+// steady deceleration: with this test's one camera (sigma_h 0.6-0.9 cm) the braking's fixes are
+// up to 2.1 cm (2.4 sigma) off, against 1.4 cm (2.1 sigma) for the same stretch driven straight
+// through. Stopping dead instead (blend_s = 0, as the default scenario did until 2026-12-24) the
+// filter gates the stop and re-initialises: 39 of 45 epochs validated, and this test fails; in
+// lpsd's soaks that stop, when not gated, gave validated fixes 3.8-8.6 cm off (9-21 sigma).
+TEST(Pipeline, AVehicleBrakingToAStopKeepsItsFixesValidatedAndWithinTheirSigma) {
+  RunOptions opt;
+  const double v = 200.0 / 60;  // the pass's speed
+  // The pass's first 30 m, where this test's one (forward) camera sees eight beacons.
+  opt.waypoints = {{0, {0, 80, 0}, {0, 0, 0}}, {9, {9 * v, 80, 0}, {0, 0, 0}}};
+  opt.blend_s = 2.0;         // braking from 8 s, standing from 10 s
+  opt.collect_from_s = 7.5;  // just before the braking to 2 s after the stop
+  const PipelineRun r = run_default(12.0, opt);
+  ASSERT_GE(r.collected_epochs, 40);
+  EXPECT_GE(static_cast<int>(r.collected.size()), r.collected_epochs - 2)
+      << "the braking cost validated epochs";
+  double worst = 0, worst_z = 0;
+  for (const auto& f : r.collected) {
+    worst = std::max(worst, f.h_err_m);
+    worst_z = std::max(worst_z, f.h_err_m / f.h_sigma_m);
+  }
+  EXPECT_LT(worst, 0.03) << "a validated fix of the braking more than 3 cm off";
+  EXPECT_LT(worst_z, 3.0) << "a validated fix of the braking outside its sigma";
+  std::printf("[ measured ] braking: %zu of %d epochs validated, max %.2f cm (%.2f sigma)\n",
+              r.collected.size(), r.collected_epochs, 100 * worst, worst_z);
 }
 
 // A fused bearing's sigma is its error's: the bearings of one beacon in one epoch, fused with their
