@@ -4,8 +4,9 @@ garbage written into the port while it streams, and configurations it must refus
 Needs the built lpsd (the lps_bin fixture) and gpsd (`make deps`).
 
 The issue asks for gpsd's TPV within 1 cm of the truth; lpsd's validated fixes are not there
-yet (RMS 0.41-0.47 cm, the largest 1.0-1.2 cm in a run of the first 10 s, where the pass's
-geometry is weakest along track: docs/lpsd.md "Bearing sigma"; 5.5 cm once in CI before the
+yet (2026-12-24, six runs: RMS 0.38-0.43 cm, the largest 0.88-1.24 cm, at 3.2-5.7 s of the pass,
+where no camera sees a beacon abeam and the geometry is weakest along track: docs/lpsd.md "Where
+it stands"; 5.5 cm once in CI before the
 motion's error went into the bearings' covariance: docs/lpsd.md "Pipeline"), so the gpsd test
 asserts the benchmark target (RMS <= 2 cm) and a 5 cm bound on every RTK-fixed TPV, and prints
 the maximum.
@@ -337,14 +338,20 @@ def test_gpsd_heading_is_the_true_heading(gpsd_run):
 
 
 def test_gpsd_position_against_truth(gpsd_run):
-    errors = []
+    errors, times_s = [], []
+    start_ms = min(gpsd_run.truth)
     for r in rtk_fixed_tpvs(gpsd_run):
-        row = gpsd_run.truth[iso_to_ms(r["time"])]
-        errors.append(horizontal_error_m(r["lat"], r["lon"], r["altHAE"], row))
+        ms = iso_to_ms(r["time"])
+        errors.append(horizontal_error_m(r["lat"], r["lon"], r["altHAE"], gpsd_run.truth[ms]))
+        times_s.append((ms - start_ms) / 1000)
     errors_cm = 100 * np.array(errors)
+    worst = int(np.argmax(errors_cm))
+    # Where the worst is tells why (docs/lpsd.md "Where it stands": 3-6.6 s into the pass no
+    # camera sees a beacon abeam, and the along-track position rests on beacons 88-300 m ahead).
     print(
         f"gpsd TPV vs truth: {len(errors_cm)} RTK-fixed TPVs, horizontal error max"
-        f" {errors_cm.max():.2f} cm, RMS {math.sqrt(np.mean(errors_cm**2)):.2f} cm"
+        f" {errors_cm.max():.2f} cm at {times_s[worst]:.1f} s of the pass,"
+        f" RMS {math.sqrt(np.mean(errors_cm**2)):.2f} cm"
     )
     assert math.sqrt(np.mean(errors_cm**2)) <= 2.0
     assert errors_cm.max() < 5.0
