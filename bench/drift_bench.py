@@ -48,8 +48,9 @@ def scenario(
         )
     if shuttle_s > 0:
         head, tail = text.split("  trajectory:\n", 1)
-        # The shuttle's own path, without the pass's braking (its 0.01 s segments are shorter).
-        skip = ("waypoints", "- {t_s", "blend_s", "# Braking")
+        # The shuttle's own path, without the pass's braking (its 0.01 s segments are shorter than
+        # the blend) or the trajectory's comments.
+        skip = ("waypoints", "- {t_s", "blend_s", "#")
         rest = [ln for ln in tail.split("\n") if not ln.strip().startswith(skip)]
         wps, t, yaw = [(0.0, 0, 0.0)], 0.0, 0.0
         while t < shuttle_s + 140:

@@ -71,11 +71,11 @@ resect::Pose TrajectoryModel::body_pose(double t_s) const {
   const auto& w = traj_.waypoints;
   resect::Pose pose;
   const double h = 0.5 * traj_.blend_s;
-  // The first waypoint whose time is after t - h: if t lies within its blend, the blend's pose.
+  // The first waypoint whose time is after t - h (so t < t_w + h): if also t > t_w - h, t lies
+  // within its blend (blends do not overlap: only this waypoint's can hold t).
   const auto next = std::upper_bound(w.begin(), w.end(), t_s - h,
                                      [](double v, const Waypoint& p) { return v < p.t_s; });
-  const bool in_blend =
-      h > 0 && next != w.end() && next != w.begin() && t_s - next->t_s > -h && t_s - next->t_s < h;
+  const bool in_blend = h > 0 && next != w.end() && next != w.begin() && t_s > next->t_s - h;
   if (in_blend) {
     pose = blended(w, static_cast<std::size_t>(next - w.begin()), t_s - next->t_s, h);
   } else if (w.size() == 1 || t_s <= w.front().t_s) {
