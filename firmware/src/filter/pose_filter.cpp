@@ -2,9 +2,12 @@
 #include "filter/pose_filter.hpp"
 
 #include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <stdexcept>
 #include <string>
 
@@ -80,7 +83,7 @@ void add_integrator_noise(Mat12* p, int x, int xdot, int axis, double q, double 
 }
 
 // The constant-velocity model over dt seconds (dt >= 0), state and covariance.
-void propagate(const FilterConfig& c, double dt, FilterState* s) {
+void propagate(const ProcessNoise& c, double dt, FilterState* s) {
   if (dt <= 0) return;
   const Vec3 phi = s->angular_rate_body_rps * dt;
   const Mat3 step = so3_exp(phi);
@@ -93,13 +96,45 @@ void propagate(const FilterConfig& c, double dt, FilterState* s) {
   s->pose.R_world_body = s->pose.R_world_body * step;
   Mat12 p = f * s->covariance * f.transpose();
   for (int i = 0; i < 3; ++i) {
-    add_integrator_noise(&p, kP, kV, i, i < 2 ? c.accel_psd_horizontal : c.accel_psd_vertical, dt);
-    add_integrator_noise(&p, kTheta, kOmega, i, c.angular_accel_psd, dt);
+    add_integrator_noise(&p, kP, kV, i, i < 2 ? c.horizontal : c.vertical, dt);
+    add_integrator_noise(&p, kTheta, kOmega, i, c.angular, dt);
   }
   s->covariance = 0.5 * (p + p.transpose());
 }
 
 double seconds(std::int64_t dt_ns) { return static_cast<double>(dt_ns) * 1e-9; }
+
+// The weighted mean of n states (weights w summing to 1) with the spread of their means in its
+// covariance; attitudes as rotation vectors about in[ref]'s, so out's error state lives in the
+// tangent space of the mean attitude (the models' attitudes differ by ~1e-4 rad: their
+// covariances are added without transport). t_ns, age and coasting are in[ref]'s.
+void mix(const FilterState* in, const double* w, int n, int ref, FilterState* out) {
+  const Mat3& r_ref = in[ref].pose.R_world_body;
+  Vec12 d[2];
+  Vec12 mean = Vec12::Zero();
+  for (int i = 0; i < n; ++i) {
+    d[i].segment<3>(kP) = in[i].pose.position_m;
+    d[i].segment<3>(kV) = in[i].velocity_world_mps;
+    d[i].segment<3>(kTheta) = so3_log(r_ref.transpose() * in[i].pose.R_world_body);
+    d[i].segment<3>(kOmega) = in[i].angular_rate_body_rps;
+    mean += w[i] * d[i];
+  }
+  Mat12 p = Mat12::Zero();
+  for (int i = 0; i < n; ++i) {
+    const Vec12 e = d[i] - mean;
+    p += w[i] * (in[i].covariance + e * e.transpose());
+  }
+  const FilterState& base = in[ref];
+  out->t_ns = base.t_ns;
+  out->age_s = base.age_s;
+  out->coasting = base.coasting;
+  out->pose.position_m = mean.segment<3>(kP);
+  out->velocity_world_mps = mean.segment<3>(kV);
+  out->pose.R_world_body =
+      Eigen::Quaterniond(r_ref * so3_exp(mean.segment<3>(kTheta))).normalized().toRotationMatrix();
+  out->angular_rate_body_rps = mean.segment<3>(kOmega);
+  out->covariance = 0.5 * (p + p.transpose());
+}
 
 // The Kalman correction of a 6-row linear measurement h of the error state (pht = P h^T, the
 // innovation y and its covariance's factor s_llt = LLT(h P h^T + noise)): Joseph-form covariance,
@@ -133,6 +168,17 @@ bool is_rotation(const Mat3& r) {
   throw std::invalid_argument(std::string("filter config ") + field + " = " + buf + ": " + hint);
 }
 
+// The position block of out's covariance raised to at least floor's (the positive part of their
+// difference added: the covariance stays positive definite, the rest of it unchanged).
+void floor_position_covariance(const Mat12& floor, FilterState* out) {
+  const Mat3 d = floor.block<3, 3>(kP, kP) - out->covariance.block<3, 3>(kP, kP);
+  const Eigen::SelfAdjointEigenSolver<Mat3> eig(0.5 * (d + d.transpose()));
+  const Vec3 lambda = eig.eigenvalues().cwiseMax(0.0);
+  if (lambda.maxCoeff() <= 0) return;
+  out->covariance.block<3, 3>(kP, kP) +=
+      eig.eigenvectors() * lambda.asDiagonal() * eig.eigenvectors().transpose();
+}
+
 }  // namespace
 
 void FilterConfig::validate() const {
@@ -153,6 +199,14 @@ void FilterConfig::validate() const {
     bad_field("init_velocity_sigma_mps", init_velocity_sigma_mps, "need a finite sigma > 0");
   if (!(init_rate_sigma_rps > 0 && std::isfinite(init_rate_sigma_rps)))
     bad_field("init_rate_sigma_rps", init_rate_sigma_rps, "need a finite sigma > 0");
+  if (!(quiet_accel_psd_horizontal == 0 ||
+        (quiet_accel_psd_horizontal > 0 && quiet_accel_psd_horizontal < accel_psd_horizontal)))
+    bad_field("quiet_accel_psd_horizontal", quiet_accel_psd_horizontal,
+              "need 0 (one model) or a density above 0 and below accel_psd_horizontal");
+  if (!(quiet_mean_duration_s > 0 && quiet_mean_duration_s <= 1e6))
+    bad_field("quiet_mean_duration_s", quiet_mean_duration_s, "need 0 < s <= 1e6");
+  if (!(manoeuvre_mean_duration_s > 0 && manoeuvre_mean_duration_s <= 1e6))
+    bad_field("manoeuvre_mean_duration_s", manoeuvre_mean_duration_s, "need 0 < s <= 1e6");
 }
 
 std::string_view to_string(UpdateResult result) {
@@ -188,11 +242,41 @@ PoseFilter::PoseFilter(FilterConfig config) : config_(config) {
   config_.validate();
   gate_threshold_ = resect::chi2_quantile_upper(6, config_.gate_probability);
   max_coast_ns_ = std::llround(config_.max_coast_s * 1e9);
+  modes_ = config_.quiet_accel_psd_horizontal > 0 ? 2 : 1;
+  noise_[0] = {config_.accel_psd_horizontal, config_.accel_psd_vertical, config_.angular_accel_psd};
+  noise_[kQuiet] = noise_[0];
+  noise_[kQuiet].horizontal = config_.quiet_accel_psd_horizontal;
+}
+
+void PoseFilter::transition(double dt, double p[kMaxModes][kMaxModes]) const noexcept {
+  // Rates a (quiet -> manoeuvring) and b (back); stationary probabilities b/(a+b), a/(a+b).
+  const double a = 1.0 / config_.quiet_mean_duration_s;
+  const double b = 1.0 / config_.manoeuvre_mean_duration_s;
+  const double decay = std::exp(-(a + b) * std::max(dt, 0.0));
+  const double pi_quiet = b / (a + b), pi_manoeuvre = a / (a + b);
+  p[kQuiet][kQuiet] = pi_quiet + pi_manoeuvre * decay;
+  p[kQuiet][0] = 1.0 - p[kQuiet][kQuiet];
+  p[0][0] = pi_manoeuvre + pi_quiet * decay;
+  p[0][kQuiet] = 1.0 - p[0][0];
+}
+
+void PoseFilter::combine_modes() noexcept {
+  if (modes_ == 1) {
+    state_ = mode_[0];
+    return;
+  }
+  const int ref = probability_[kQuiet] >= probability_[0] ? kQuiet : 0;
+  mix(mode_, probability_, modes_, ref, &state_);
+  floor_position_covariance(mode_[0].covariance, &state_);
+  state_.quiet_probability = probability_[kQuiet];
 }
 
 void PoseFilter::reset() {
   initialized_ = false;
   state_ = FilterState{};
+  for (FilterState& m : mode_) m = FilterState{};
+  probability_[0] = 1;
+  probability_[kQuiet] = 0;
   last_fix_t_ns_ = 0;
   consecutive_rejections_ = 0;
   last_nis_ = 0;
@@ -221,7 +305,17 @@ void PoseFilter::initialize(const PoseMeasurement& m) {
     s.covariance.block<3, 3>(kOmega, kV) = cm.block<3, 3>(3, 0);
     s.covariance.block<3, 3>(kOmega, kOmega) = cm.block<3, 3>(3, 3);
   }
-  state_ = s;
+  for (int j = 0; j < modes_; ++j) mode_[j] = s;
+  // The models start at the chain's stationary probabilities.
+  probability_[0] = 1;
+  probability_[kQuiet] = 0;
+  if (modes_ == 2) {
+    const double a = 1.0 / config_.quiet_mean_duration_s;
+    const double b = 1.0 / config_.manoeuvre_mean_duration_s;
+    probability_[kQuiet] = b / (a + b);
+    probability_[0] = a / (a + b);
+  }
+  combine_modes();
   initialized_ = true;
   last_fix_t_ns_ = m.t_ns;
   consecutive_rejections_ = 0;
@@ -274,49 +368,110 @@ UpdateResult PoseFilter::update(const PoseMeasurement& m) noexcept {
     const Vec3 v = state_.velocity_world_mps, w = state_.angular_rate_body_rps;
     initialize(m);
     if (config_.keep_motion_on_reinit && !m.has_motion) {
-      state_.velocity_world_mps = v;
-      state_.angular_rate_body_rps = w;
+      for (int j = 0; j < modes_; ++j) {
+        mode_[j].velocity_world_mps = v;
+        mode_[j].angular_rate_body_rps = w;
+      }
+      combine_modes();
     }
     return UpdateResult::kReinitialized;
   }
 
-  FilterState s = state_;
-  propagate(config_, seconds(m.t_ns - s.t_ns), &s);
+  // Mixing (one model: the identity): model j starts from the chain-weighted mean of the models.
+  const double dt = seconds(m.t_ns - state_.t_ns);
+  double p[kMaxModes][kMaxModes];
+  double c[kMaxModes] = {1, 0};
+  FilterState s[kMaxModes];
+  if (modes_ == 1) {
+    s[0] = mode_[0];
+  } else {
+    transition(dt, p);
+    for (int j = 0; j < modes_; ++j) {
+      double w[kMaxModes];
+      c[j] = 0;
+      for (int i = 0; i < modes_; ++i) c[j] += p[i][j] * probability_[i];
+      for (int i = 0; i < modes_; ++i) w[i] = p[i][j] * probability_[i] / c[j];
+      mix(mode_, w, modes_, j, &s[j]);
+    }
+  }
 
-  Vec6 y;
-  y.head<3>() = m.pose.position_m - s.pose.position_m;
-  y.tail<3>() = so3_log(s.pose.R_world_body.transpose() * r_meas);
   Mat6x12 h = Mat6x12::Zero();
   h.block<3, 3>(0, kP).setIdentity();
   h.block<3, 3>(3, kTheta).setIdentity();
-  const Mat12x6 pht = s.covariance * h.transpose();
-  const Mat6 innovation_cov = h * pht + noise;
-  const Eigen::LLT<Mat6> s_llt(innovation_cov);
-  if (s_llt.info() != Eigen::Success) return UpdateResult::kInvalid;
-  const double nis = y.dot(s_llt.solve(y));
+  Vec6 y[kMaxModes];
+  Mat12x6 pht[kMaxModes];
+  Eigen::LLT<Mat6> s_llt[kMaxModes];
+  double nis[kMaxModes], log_likelihood[kMaxModes];
+  double best_nis = std::numeric_limits<double>::infinity();
+  for (int j = 0; j < modes_; ++j) {
+    propagate(noise_[j], dt, &s[j]);
+    y[j].head<3>() = m.pose.position_m - s[j].pose.position_m;
+    y[j].tail<3>() = so3_log(s[j].pose.R_world_body.transpose() * r_meas);
+    pht[j] = s[j].covariance * h.transpose();
+    s_llt[j].compute(h * pht[j] + noise);
+    if (s_llt[j].info() != Eigen::Success) return UpdateResult::kInvalid;
+    nis[j] = y[j].dot(s_llt[j].solve(y[j]));
+    // log N(y; 0, S) up to the constant: -(nis + log det S) / 2.
+    const Vec6 l = s_llt[j].matrixLLT().diagonal();
+    log_likelihood[j] = -0.5 * nis[j] - l.array().log().sum();
+    best_nis = std::min(best_nis, nis[j]);
+  }
   last_fix_t_ns_ = m.t_ns;
-  last_nis_ = nis;
-  if (!(nis <= gate_threshold_)) {
+  last_nis_ = best_nis;
+  if (!(best_nis <= gate_threshold_)) {
     ++consecutive_rejections_;
     return UpdateResult::kGated;
   }
 
-  correct(h, pht, noise, s_llt, y, &s);
-  if (m.has_motion) fuse_motion(m, &s);
-  s.t_ns = m.t_ns;
-  s.age_s = 0;
-  s.coasting = false;
-  state_ = s;
+  double top = -std::numeric_limits<double>::infinity();
+  for (int j = 0; j < modes_; ++j) top = std::max(top, log_likelihood[j]);
+  double total = 0;
+  for (int j = 0; j < modes_; ++j) {
+    correct(h, pht[j], noise, s_llt[j], y[j], &s[j]);
+    if (m.has_motion) fuse_motion(m, &s[j]);
+    s[j].t_ns = m.t_ns;
+    s[j].age_s = 0;
+    s[j].coasting = false;
+    mode_[j] = s[j];
+    probability_[j] = c[j] * std::exp(log_likelihood[j] - top);
+    total += probability_[j];
+  }
+  // Normalised, and kept off 0 and 1: a model that has become certain would never hand over.
+  for (int j = 0; j < modes_; ++j)
+    probability_[j] = modes_ == 1 ? 1.0 : std::clamp(probability_[j] / total, 1e-9, 1.0 - 1e-9);
+  combine_modes();
   consecutive_rejections_ = 0;
   return UpdateResult::kAccepted;
 }
 
+FilterState PoseFilter::predicted(std::int64_t t_ns) const noexcept {
+  const double dt = seconds(t_ns - state_.t_ns);
+  FilterState s[kMaxModes];
+  for (int j = 0; j < modes_; ++j) {
+    s[j] = mode_[j];
+    propagate(noise_[j], dt, &s[j]);
+  }
+  FilterState out;
+  if (modes_ == 1) {
+    out = s[0];
+  } else {
+    double p[kMaxModes][kMaxModes];
+    transition(dt, p);
+    double w[kMaxModes] = {0, 0};
+    for (int j = 0; j < modes_; ++j)
+      for (int i = 0; i < modes_; ++i) w[j] += p[i][j] * probability_[i];
+    mix(s, w, modes_, w[kQuiet] >= w[0] ? kQuiet : 0, &out);
+    floor_position_covariance(s[0].covariance, &out);
+    out.quiet_probability = w[kQuiet];
+  }
+  out.t_ns = t_ns;
+  out.age_s = dt;
+  return out;
+}
+
 std::optional<FilterState> PoseFilter::extrapolate(std::int64_t t_ns) const noexcept {
   if (!initialized_ || t_ns < state_.t_ns) return std::nullopt;
-  FilterState s = state_;
-  propagate(config_, seconds(t_ns - s.t_ns), &s);
-  s.t_ns = t_ns;
-  s.age_s = seconds(t_ns - state_.t_ns);
+  FilterState s = predicted(t_ns);
   s.coasting = true;
   return s;
 }
@@ -324,10 +479,7 @@ std::optional<FilterState> PoseFilter::extrapolate(std::int64_t t_ns) const noex
 std::optional<FilterState> PoseFilter::predict(std::int64_t t_ns) const noexcept {
   if (!initialized_ || t_ns < state_.t_ns || t_ns - state_.t_ns > max_coast_ns_)
     return std::nullopt;
-  FilterState s = state_;
-  propagate(config_, seconds(t_ns - s.t_ns), &s);
-  s.t_ns = t_ns;
-  s.age_s = seconds(t_ns - state_.t_ns);
+  FilterState s = predicted(t_ns);
   s.coasting = t_ns > state_.t_ns;
   return s;
 }

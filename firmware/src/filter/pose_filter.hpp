@@ -21,6 +21,25 @@
 // white-noise model over a 0.1 s step (a tractor turning at 3 m/s on a 20 m radius, 0.45 m/s^2,
 // lags by under a centimetre); the body axes turn little within one step (the angular noise is
 // integrated in the axes at the step's start); timestamps are CLOCK_MONOTONIC ns, one clock.
+// Interacting multiple models (IMM; Blom and Bar-Shalom 1988, Bar-Shalom, Li and Kirubarajan,
+// "Estimation with Applications to Tracking and Navigation", 11.6), when
+// quiet_accel_psd_horizontal > 0: a second constant-velocity model with that east/north
+// acceleration density runs beside the one above. The first (manoeuvring) follows braking and
+// turning; the quiet one is a vehicle holding its speed and heading on a pass, and averages its
+// fixes over seconds instead of a few tenths. Which one the vehicle follows is a two-state
+// continuous-time Markov chain with mean stays quiet_mean_duration_s and manoeuvre_mean_duration_s
+// (the exact transition matrix over each step). Each fix: the models' states are mixed by the chain
+// (weighted means, covariances with their spread; attitudes as rotation vectors about the target
+// model's attitude), propagated with their own noise and corrected; the fix's Gaussian
+// likelihood under each model's innovation updates the mode probabilities. The gate passes a fix
+// that either model accepts (the manoeuvring model's wider prediction is what admits a braking
+// vehicle's fixes). Outputs are the probability-weighted combination (with the spread), except
+// that the position block of their covariance is never below the manoeuvring model's: a
+// manoeuvre shows first in the innovation of its first fix, and until the probabilities have
+// moved the quiet model's sigma understates the lag it starts (one camera, braking at 1.7 m/s^2
+// from a steady pass: 1.9 cm off at sigma 0.5 cm). The attitude covariances of the models are
+// taken in each other's tangent spaces without transport (their attitudes differ by the noise of
+// a few fixes, ~1e-4 rad).
 // Outputs: FilterState at any requested time not more than max_coast_s after the last accepted
 // fix; never a state from no fix, never a prediction past max_coast_s (the caller then reports
 // no position: docs/resection.md, "Pose filter"). No heap allocation in update() or predict().
@@ -50,8 +69,19 @@ struct FilterConfig {
   double init_rate_sigma_rps = 0.5;      // prior 1-sigma of each angular-rate axis
   bool keep_motion_on_reinit =
       false;  // a re-initialisation keeps the last velocity and rate (mean)
+  // IMM (above): the quiet model's east/north acceleration density, (m/s^2)^2/Hz, below
+  // accel_psd_horizontal (its vertical and angular ones are the manoeuvring model's: a rough
+  // field shakes a vehicle on a steady pass as much as in a turn); 0 = one model.
+  double quiet_accel_psd_horizontal = 0;
+  double quiet_mean_duration_s = 20.0;     // mean stay in the quiet model (s)
+  double manoeuvre_mean_duration_s = 2.0;  // mean stay in the manoeuvring model (s)
   // Throws std::invalid_argument naming the field, its value and the valid range.
   void validate() const;
+};
+
+// A model's process noise: spectral densities of the east/north, up and angular accelerations.
+struct ProcessNoise {
+  double horizontal = 0, vertical = 0, angular = 0;
 };
 
 struct PoseMeasurement {
@@ -84,6 +114,7 @@ struct FilterState {
   Mat12 covariance = Mat12::Zero();  // [pos world, vel world, dtheta body, omega body]
   double age_s = 0;                  // since the last accepted update
   bool coasting = false;             // t_ns is after the last update (a prediction)
+  double quiet_probability = 0;      // IMM: the quiet model's probability (0 with one model)
 
   // 1-sigma of the position, world ENU, metres (sqrt of the covariance's diagonal).
   resect::Vec3 position_sigma_m() const;
@@ -111,22 +142,35 @@ class PoseFilter {
   int consecutive_rejections() const { return consecutive_rejections_; }
   // The time of the last valid fix, accepted or gated (the next must not be before it).
   std::int64_t last_fix_t_ns() const { return last_fix_t_ns_; }
-  // The last innovation's normalised squared Mahalanobis distance (0 after an initialisation),
-  // and the gate threshold it is compared with.
+  // The last innovation's normalised squared Mahalanobis distance (0 after an initialisation; with
+  // two models the smaller, the one the gate decides on), and the gate threshold it is compared
+  // with.
   double last_nis() const { return last_nis_; }
   double gate_threshold() const { return gate_threshold_; }
   const FilterConfig& config() const { return config_; }
 
  private:
+  static constexpr int kMaxModes = 2;  // 0 manoeuvring, 1 quiet
+  static constexpr int kQuiet = 1;
+
   void initialize(const PoseMeasurement& m);
   void fuse_motion(const PoseMeasurement& m, FilterState* s) const noexcept;
+  // P(mode i at t -> mode j at t + dt) of the Markov chain, p[i][j].
+  void transition(double dt, double p[kMaxModes][kMaxModes]) const noexcept;
+  // state_ from the models' states and probabilities.
+  void combine_modes() noexcept;
+  FilterState predicted(std::int64_t t_ns) const noexcept;
 
   FilterConfig config_;
   double gate_threshold_ = 0;
   std::int64_t max_coast_ns_ = 0;
   bool initialized_ = false;
-  FilterState state_;               // at the last accepted update
-  std::int64_t last_fix_t_ns_ = 0;  // of the last valid fix, accepted or gated (time order)
+  int modes_ = 1;
+  ProcessNoise noise_[kMaxModes];
+  FilterState mode_[kMaxModes];             // each model's state at the last accepted update
+  double probability_[kMaxModes] = {1, 0};  // and its probability
+  FilterState state_;                       // at the last accepted update (the models' combination)
+  std::int64_t last_fix_t_ns_ = 0;          // of the last valid fix, accepted or gated (time order)
   int consecutive_rejections_ = 0;
   double last_nis_ = 0;
 };

@@ -107,6 +107,7 @@ struct RunStats {
   int epochs = 0, scored = 0, gated = 0;
   double mean_nees = 0, mean_nis = 0;
   double rms_filtered_pos_m = 0, rms_raw_pos_m = 0;
+  double rms_filtered_horizontal_m = 0;
   double rms_filtered_att_rad = 0, rms_raw_att_rad = 0;
   double max_filtered_att_rad = 0;
 };
@@ -117,7 +118,7 @@ RunStats run(const std::function<Truth(int)>& truth_at, int epochs, std::uint64_
   PoseFilter f(config);
   FixSource src(seed, fix_covariance());
   RunStats st;
-  double se_f = 0, se_r = 0, sa_f = 0, sa_r = 0;
+  double se_f = 0, se_r = 0, sa_f = 0, sa_r = 0, sh_f = 0;
   for (int k = 0; k < epochs; ++k) {
     const std::int64_t t = kT0Ns + k * kStepNs;
     const Truth truth = truth_at(k);
@@ -131,6 +132,7 @@ RunStats run(const std::function<Truth(int)>& truth_at, int epochs, std::uint64_
     st.mean_nis += f.last_nis();
     const Vec6 ef = pose_error(*s, truth);
     se_f += ef.head<3>().squaredNorm();
+    sh_f += ef.head<2>().squaredNorm();
     sa_f += ef.tail<3>().squaredNorm();
     st.max_filtered_att_rad = std::max(st.max_filtered_att_rad, ef.tail<3>().norm());
     se_r += (m.pose.position_m - truth.p).squaredNorm();
@@ -141,6 +143,7 @@ RunStats run(const std::function<Truth(int)>& truth_at, int epochs, std::uint64_
   st.mean_nees /= n;
   st.mean_nis /= n;
   st.rms_filtered_pos_m = std::sqrt(se_f / n);
+  st.rms_filtered_horizontal_m = std::sqrt(sh_f / n);
   st.rms_raw_pos_m = std::sqrt(se_r / n);
   st.rms_filtered_att_rad = std::sqrt(sa_f / n);
   st.rms_raw_att_rad = std::sqrt(sa_r / n);
@@ -539,23 +542,138 @@ TEST(PoseFilter, YawWrapsAroundPlusMinus180) {
   std::printf("[ measured ] yaw wrap: max attitude error %.3f deg\n", max_err / kDeg);
 }
 
-TEST(PoseFilter, NoAllocationInUpdateOrPredict) {
-  FixSource src(26, fix_covariance());
-  PoseFilter f{FilterConfig{}};
-  std::vector<PoseMeasurement> fixes;
-  for (int k = 0; k < 600; ++k) fixes.push_back(src.fix(kT0Ns + k * kStepNs, circle(k)));
-  fixes[300].pose.position_m.x() += 10;  // one gated
-  long allocations = 0;
-  double sum = 0;
-  for (int k = 0; k < 600; ++k) {
-    const long before = test::allocation_count();
-    f.update(fixes[k]);
-    const std::optional<FilterState> s = f.predict(fixes[k].t_ns + kStepNs / 2);
-    allocations += test::allocation_count() - before;
-    if (s) sum += s->pose.position_m.x();
+// The interacting multiple models (pose_filter.hpp): a quiet model beside the manoeuvring one.
+FilterConfig imm_config(const FilterConfig& base = {}) {
+  FilterConfig c = base;
+  c.quiet_accel_psd_horizontal = 0.04 * c.accel_psd_horizontal;
+  return c;
+}
+
+TEST(PoseFilter, TheQuietModelSmoothsASteadyPassAndStaysConsistent) {
+  const std::uint64_t seed = 31;
+  const RunStats one = run(straight, 1500, seed);
+  const RunStats imm = run(straight, 1500, seed, imm_config());
+  print("straight, one model", seed, one);
+  print("straight, IMM", seed, imm);
+  EXPECT_EQ(imm.gated, 0);
+  // The quiet model averages over seconds: the horizontal error well below the single model's
+  // (the vertical one is the same: the models differ in their horizontal noise only).
+  std::printf("[ measured ] straight: horizontal RMS one model %.2f cm, IMM %.2f cm\n",
+              100 * one.rms_filtered_horizontal_m, 100 * imm.rms_filtered_horizontal_m);
+  EXPECT_LT(imm.rms_filtered_horizontal_m, 0.8 * one.rms_filtered_horizontal_m);
+  EXPECT_GT(imm.mean_nees, 3.0);
+  EXPECT_LT(imm.mean_nees, 9.0);
+  PoseFilter f{imm_config()};
+  FixSource src(seed, fix_covariance());
+  for (int k = 0; k < 300; ++k) f.update(src.fix(kT0Ns + k * kStepNs, straight(k)));
+  const std::optional<FilterState> s = f.predict(kT0Ns + 299 * kStepNs);
+  ASSERT_TRUE(s);
+  EXPECT_GT(s->quiet_probability, 0.9);
+  const std::optional<FilterState> single = PoseFilter{FilterConfig{}}.predict(kT0Ns);
+  EXPECT_FALSE(single);
+}
+
+// A tractor at 3.4 m/s braking at 1.7 m/s^2 to a stop (2 s) and standing: fixes of 5 mm.
+Truth braking(int k) {
+  const double t = 0.1 * k, v0 = 3.4, a = 1.7, t_brake = 20.0, t_stop = t_brake + v0 / a;
+  double x;
+  if (t < t_brake)
+    x = v0 * t;
+  else if (t < t_stop)
+    x = v0 * t - 0.5 * a * (t - t_brake) * (t - t_brake);
+  else
+    x = v0 * t_brake + 0.5 * v0 * v0 / a;
+  return {Vec3(x, 5.0, 1.0), rpy(0, 0, 0)};
+}
+
+struct BrakingRun {
+  double rms_steady_m = 0;   // 5-20 s: the pass
+  double max_braking_m = 0;  // 20-24 s: braking and the first 2 s standing
+  double max_braking_z = 0;  // the largest horizontal error over its sigma there
+  int gated = 0;
+  double min_quiet_probability = 1, last_quiet_probability = 0;
+};
+
+BrakingRun run_braking(const FilterConfig& c, std::uint64_t seed) {
+  Mat6 cov = Mat6::Zero();
+  cov.diagonal() << 2.5e-5, 2.5e-5, 1e-4, 1e-6, 1e-6, 1e-6;  // 5 mm, 5 mm, 1 cm, 0.06 deg
+  FixSource src(seed, cov);
+  PoseFilter f(c);
+  BrakingRun r;
+  double se = 0;
+  int n = 0;
+  for (int k = 0; k < 300; ++k) {
+    const std::int64_t t = kT0Ns + k * kStepNs;
+    if (f.update(src.fix(t, braking(k))) == UpdateResult::kGated) ++r.gated;
+    const std::optional<FilterState> s = f.predict(t);
+    if (!s) continue;
+    const double e = (s->pose.position_m - braking(k).p).head<2>().norm();
+    if (k >= 50 && k < 200) {
+      se += e * e;
+      ++n;
+    }
+    if (k >= 200 && k < 240) {
+      r.max_braking_m = std::max(r.max_braking_m, e);
+      r.max_braking_z = std::max(r.max_braking_z, e / s->position_sigma_m().head<2>().norm());
+      r.min_quiet_probability = std::min(r.min_quiet_probability, s->quiet_probability);
+    }
+    r.last_quiet_probability = s->quiet_probability;
   }
-  EXPECT_NE(sum, 0);
-  EXPECT_EQ(allocations, 0);
+  r.rms_steady_m = std::sqrt(se / n);
+  return r;
+}
+
+TEST(PoseFilter, TheManoeuvringModelTakesOverWhileBraking) {
+  const std::uint64_t seed = 32;
+  FilterConfig manoeuvring;
+  manoeuvring.accel_psd_horizontal = 0.05;  // lpsd's default.yaml
+  FilterConfig quiet = manoeuvring;
+  quiet.accel_psd_horizontal = 0.002;
+  FilterConfig imm = manoeuvring;
+  imm.quiet_accel_psd_horizontal = 0.002;
+  const BrakingRun m = run_braking(manoeuvring, seed);
+  const BrakingRun q = run_braking(quiet, seed);
+  const BrakingRun i = run_braking(imm, seed);
+  std::printf(
+      "[ measured ] braking 1.7 m/s^2, 5 mm fixes: steady RMS / braking max / gated: manoeuvring "
+      "%.2f / %.2f cm / %d, quiet %.2f / %.2f cm / %d, IMM %.2f / %.2f cm / %d (quiet "
+      "probability min %.3f while braking, %.3f at the end); braking error / sigma max: "
+      "manoeuvring %.2f, IMM %.2f\n",
+      100 * m.rms_steady_m, 100 * m.max_braking_m, m.gated, 100 * q.rms_steady_m,
+      100 * q.max_braking_m, q.gated, 100 * i.rms_steady_m, 100 * i.max_braking_m, i.gated,
+      i.min_quiet_probability, i.last_quiet_probability, m.max_braking_z, i.max_braking_z);
+  // On the pass the IMM is the quiet model; braking, the manoeuvring one; no fix gated.
+  EXPECT_LT(i.rms_steady_m, 0.88 * m.rms_steady_m);
+  EXPECT_LT(i.rms_steady_m, 1.05 * q.rms_steady_m);
+  EXPECT_LT(i.max_braking_m, 0.5 * q.max_braking_m);
+  EXPECT_LT(i.max_braking_m, 1.5 * m.max_braking_m);
+  EXPECT_EQ(i.gated, 0);
+  // The braking's first fixes, before the probabilities move, are no further outside their sigma
+  // than the manoeuvring model's alone (the output's position covariance is at least its).
+  EXPECT_LT(i.max_braking_z, 1.1 * m.max_braking_z);
+  EXPECT_LT(i.min_quiet_probability, 0.2);
+  EXPECT_GT(i.last_quiet_probability, 0.8);
+}
+
+TEST(PoseFilter, NoAllocationInUpdateOrPredict) {
+  for (const FilterConfig& config : {FilterConfig{}, imm_config()}) {
+    FixSource src(26, fix_covariance());
+    PoseFilter f{config};
+    std::vector<PoseMeasurement> fixes;
+    for (int k = 0; k < 600; ++k) fixes.push_back(src.fix(kT0Ns + k * kStepNs, circle(k)));
+    fixes[300].pose.position_m.x() += 10;  // one gated
+    long allocations = 0;
+    double sum = 0;
+    for (int k = 0; k < 600; ++k) {
+      const long before = test::allocation_count();
+      f.update(fixes[k]);
+      const std::optional<FilterState> s = f.predict(fixes[k].t_ns + kStepNs / 2);
+      allocations += test::allocation_count() - before;
+      if (s) sum += s->pose.position_m.x();
+    }
+    EXPECT_NE(sum, 0);
+    EXPECT_EQ(allocations, 0) << (config.quiet_accel_psd_horizontal > 0 ? "IMM" : "one model");
+  }
 }
 
 TEST(PoseFilter, ConfigValidationNamesTheField) {
@@ -593,6 +711,18 @@ TEST(PoseFilter, ConfigValidationNamesTheField) {
   c = {};
   c.init_rate_sigma_rps = -0.1;
   expect_throws(c, "init_rate_sigma_rps");
+  c = {};
+  c.quiet_accel_psd_horizontal = c.accel_psd_horizontal;  // not quieter
+  expect_throws(c, "quiet_accel_psd_horizontal");
+  c.quiet_accel_psd_horizontal = -0.01;
+  expect_throws(c, "quiet_accel_psd_horizontal");
+  c = imm_config();
+  EXPECT_NO_THROW(c.validate());
+  c.quiet_mean_duration_s = 0;
+  expect_throws(c, "quiet_mean_duration_s");
+  c = imm_config();
+  c.manoeuvre_mean_duration_s = std::numeric_limits<double>::quiet_NaN();
+  expect_throws(c, "manoeuvre_mean_duration_s");
 }
 
 TEST(PoseFilter, ResultNamesAndReset) {
