@@ -49,6 +49,12 @@ filter:
   accel_psd_horizontal: 0.05
   accel_psd_vertical: 0.01
   angular_accel_psd: 0.005
+  # A second, quiet model for the steady pass (an IMM, docs/resection.md "Pose filter"): a tractor
+  # holding its speed under a governor and its line under autosteer, east/north acceleration of
+  # ~0.03 m/s^2 RMS over a second. On the pass it averages fixes over seconds (default pass:
+  # horizontal RMS 0.24 -> 0.17 cm, its weakest stretch's maximum 1.15 -> 0.53 cm); braking or
+  # turning hands over to the model above within a few epochs.
+  quiet_accel_psd_horizontal: 0.002
   max_coast_s: 0.5
 output:
   profile: gpsd

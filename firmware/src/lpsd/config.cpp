@@ -282,7 +282,8 @@ LpsdConfig parse_config(const std::string& yaml_text, const std::string& source,
   if (const YAML::Node f = root["filter"]) {
     r.check_map(f, "filter",
                 {"accel_psd_horizontal", "accel_psd_vertical", "angular_accel_psd", "max_coast_s",
-                 "gate_probability", "reinit_after_rejections"});
+                 "gate_probability", "reinit_after_rejections", "quiet_accel_psd_horizontal",
+                 "quiet_mean_duration_s", "manoeuvre_mean_duration_s"});
     filter::FilterConfig& fc = c.filter;
     if (f["accel_psd_horizontal"])
       fc.accel_psd_horizontal =
@@ -296,6 +297,15 @@ LpsdConfig parse_config(const std::string& yaml_text, const std::string& source,
     if (f["max_coast_s"]) fc.max_coast_s = r.number(f["max_coast_s"], "filter.max_coast_s", 0, 10);
     if (f["gate_probability"])
       fc.gate_probability = r.number(f["gate_probability"], "filter.gate_probability", 1e-12, 0.5);
+    if (f["quiet_accel_psd_horizontal"])
+      fc.quiet_accel_psd_horizontal =
+          r.number(f["quiet_accel_psd_horizontal"], "filter.quiet_accel_psd_horizontal", 0, 1e4);
+    if (f["quiet_mean_duration_s"])
+      fc.quiet_mean_duration_s =
+          r.number(f["quiet_mean_duration_s"], "filter.quiet_mean_duration_s", 0.01, 1e6);
+    if (f["manoeuvre_mean_duration_s"])
+      fc.manoeuvre_mean_duration_s =
+          r.number(f["manoeuvre_mean_duration_s"], "filter.manoeuvre_mean_duration_s", 0.01, 1e6);
     if (f["reinit_after_rejections"])
       fc.reinit_after_rejections = static_cast<int>(
           r.integer(f["reinit_after_rejections"], "filter.reinit_after_rejections", 1, 1000));

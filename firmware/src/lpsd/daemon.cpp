@@ -372,11 +372,11 @@ void Daemon::log_epoch(const EpochResult& e) {
   std::fprintf(observations_,
                "{\"type\":\"epoch\",\"t_ns\":%lld,\"utc_ns\":%lld,\"integrity\":\"%s\","
                "\"beacons\":%d,\"position_m\":[%.4f,%.4f,%.4f],"
-               "\"rpy_deg\":[%.5f,%.5f,%.5f]}\n",
+               "\"rpy_deg\":[%.5f,%.5f,%.5f],\"quiet\":%.4f}\n",
                static_cast<long long>(e.t_ref_ns), static_cast<long long>(e.utc_ns),
                std::string(nmea::to_string(e.integrity)).c_str(), e.beacons_used, p.x(), p.y(),
                p.z(), rpy.roll_rad * 180 / M_PI, rpy.pitch_rad * 180 / M_PI,
-               rpy.yaw_rad * 180 / M_PI);
+               rpy.yaw_rad * 180 / M_PI, e.state->quiet_probability);
 }
 
 bool Daemon::apply_output(const nmea::OutputConfig& out, double rate_hz) {

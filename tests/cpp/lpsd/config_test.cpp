@@ -71,6 +71,11 @@ TEST(LpsdConfig, RefusesUnknownKeysAndBadValuesByName) {
        "source.scenario': required"},
       {replace(d, "  kind: synthetic", "  kind: replay"), "source.replay': required"},
       {replace(d, "  max_coast_s: 0.5", "  max_coast_s: -1"), "filter.max_coast_s"},
+      // The quiet model must be quieter than the manoeuvring one.
+      {replace(d, "  quiet_accel_psd_horizontal: 0.002", "  quiet_accel_psd_horizontal: 0.05"),
+       "quiet_accel_psd_horizontal"},
+      {replace(d, "  max_coast_s: 0.5", "  max_coast_s: 0.5\n  manoeuvre_mean_duration_s: 0"),
+       "filter.manoeuvre_mean_duration_s"},
       {replace(d, "  half_space: none", "  half_space: sideways"), "resection.half_space"},
       {replace(d, "  fused_sigma_scale: 1.5", "  fused_sigma_scale: 0.5"),
        "resection.fused_sigma_scale"},

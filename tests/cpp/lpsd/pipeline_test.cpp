@@ -181,9 +181,12 @@ TEST(Pipeline, DefaultScenarioGivesValidatedCentimetreFixes) {
 // fixes validated through the stop, within their sigma. The constant-velocity filter lags a
 // steady deceleration: with this test's one camera (sigma_h 0.6-0.9 cm) the braking's fixes are
 // up to 2.1 cm (2.4 sigma) off, against 1.4 cm (2.1 sigma) for the same stretch driven straight
-// through. Stopping dead instead (blend_s = 0, as the default scenario did until 2026-12-24) the
-// filter gates the stop and re-initialises: 39 of 45 epochs validated, and this test fails; in
-// lpsd's soaks that stop, when not gated, gave validated fixes 3.8-8.6 cm off (9-21 sigma).
+// through. With default.yaml's quiet model beside it (IMM) the braking's first fix, before the
+// manoeuvring model has taken over, is 1.9 cm off (2.08 cm max, 2.77 sigma); without the output's
+// position covariance floored at the manoeuvring model's, that fix was at 3.8 sigma. Stopping dead
+// instead (blend_s = 0, as the default scenario did until 2026-12-24) the filter gates the stop and
+// re-initialises: 39 of 45 epochs validated, and this test fails; in lpsd's soaks that stop, when
+// not gated, gave validated fixes 3.8-8.6 cm off (9-21 sigma).
 TEST(Pipeline, AVehicleBrakingToAStopKeepsItsFixesValidatedAndWithinTheirSigma) {
   RunOptions opt;
   const double v = 200.0 / 60;  // the pass's speed

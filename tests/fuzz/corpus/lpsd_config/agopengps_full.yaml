@@ -26,6 +26,9 @@ resection:
 filter:
   max_coast_s: 0.5
   accel_psd_horizontal: 0.5
+  quiet_accel_psd_horizontal: 0.02
+  quiet_mean_duration_s: 30
+  manoeuvre_mean_duration_s: 1.5
   accel_psd_vertical: 0.1
   angular_accel_psd: 0.01
   gate_probability: 1.0e-4
