@@ -104,6 +104,7 @@ def compare(nmea: Path, truth_csv: Path, frame: LocalFrame) -> dict:
     hdt = math.nan
     h2_at: dict[str, float] = {}  # validated epochs by their hhmmss.ss
     sigma_h_at: dict[str, float] = {}  # GST's sqrt(sd_lat^2 + sd_lon^2)
+    first_cs = None  # the first GGA's time of day, centiseconds
     for line in open(nmea, encoding="latin-1"):
         f = line.strip().split("*")[0].split(",")
         if f[0].endswith("GST") and len(f) > 7 and f[6] and f[7]:
@@ -113,6 +114,8 @@ def compare(nmea: Path, truth_csv: Path, frame: LocalFrame) -> dict:
         if not f[0].endswith("GGA"):
             continue
         quality[f[6]] = quality.get(f[6], 0) + 1
+        if first_cs is None:
+            first_cs = tod_cs(f[1])
         heading, hdt = hdt, math.nan
         if f[6] != "4" or not f[2]:
             continue
@@ -130,6 +133,9 @@ def compare(nmea: Path, truth_csv: Path, frame: LocalFrame) -> dict:
     n = sum(quality.values())
     # The error against the sigma the epoch reported (integrity: is the sigma honest?).
     z = [math.sqrt(v) / sigma_h_at[t] for t, v in h2_at.items() if sigma_h_at.get(t, 0) > 0]
+    # Where in the run the largest error is (the start-up's first fixes, the pass, the braking).
+    worst_at = max(h2_at, key=h2_at.get) if h2_at else None
+    worst_s = ((tod_cs(worst_at) - first_cs) % 8_640_000) / 100 if worst_at else math.nan
     return {
         "validated_h_max_over_sigma": max(z) if z else math.nan,
         "epochs": n,
@@ -137,6 +143,7 @@ def compare(nmea: Path, truth_csv: Path, frame: LocalFrame) -> dict:
         "validated_share": quality.get("4", 0) / n if n else 0.0,
         "validated_h_rms_m": math.sqrt(sum(h2) / len(h2)) if h2 else math.nan,
         "validated_h_max_m": math.sqrt(max(h2)) if h2 else math.nan,
+        "validated_h_max_at_s": worst_s,
         "validated_heading_rms_deg": math.sqrt(sum(x * x for x in hd) / len(hd))
         if hd
         else math.nan,
@@ -194,7 +201,11 @@ def main() -> int:
     rows = [
         ("validated epochs (GGA 4)", f"{100 * acc['validated_share']:.1f} %", ">= 99 %"),
         ("horizontal RMS, validated", f"{100 * acc['validated_h_rms_m']:.2f} cm", "<= 2 cm"),
-        ("horizontal max, validated", f"{100 * acc['validated_h_max_m']:.2f} cm", ""),
+        (
+            "horizontal max, validated",
+            f"{100 * acc['validated_h_max_m']:.2f} cm at {acc['validated_h_max_at_s']:.1f} s",
+            "",
+        ),
         (
             "horizontal max / its reported sigma (GST)",
             f"{acc['validated_h_max_over_sigma']:.2f}",

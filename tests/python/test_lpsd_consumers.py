@@ -3,13 +3,13 @@ the simulated truth, pynmea2 on every sentence, AgOpenGPS AgIO's rules on the ag
 garbage written into the port while it streams, and configurations it must refuse at start.
 Needs the built lpsd (the lps_bin fixture) and gpsd (`make deps`).
 
-The issue asks for gpsd's TPV within 1 cm of the truth; lpsd's validated fixes are not there
-yet (2026-12-24, six runs: RMS 0.38-0.43 cm, the largest 0.88-1.24 cm, at 3.2-5.7 s of the pass,
-where no camera sees a beacon abeam and the geometry is weakest along track: docs/lpsd.md "Where
-it stands"; 5.5 cm once in CI before the
-motion's error went into the bearings' covariance: docs/lpsd.md "Pipeline"), so the gpsd test
-asserts the benchmark target (RMS <= 2 cm) and a 5 cm bound on every RTK-fixed TPV, and prints
-the maximum.
+The issue asks for gpsd's TPV within 1 cm of the truth, and the gpsd test asserts it of every
+RTK-fixed TPV after the first SETTLE_S s (2026-12-24, sixth session, ten runs: RMS 0.21-0.26 cm,
+the largest 0.50-0.80 cm, at 4.4-6.3 s of the pass, where no camera sees a beacon abeam and the
+geometry is weakest along track: docs/lpsd.md "Where it stands"). Before the filter's quiet model
+(docs/resection.md "Pose filter", IMM) six runs gave RMS 0.38-0.43 cm and maxima 0.88-1.24 cm,
+and the test asserted only RMS <= 2 cm and 5 cm (5.5 cm once in CI before the motion's error went
+into the bearings' covariance: docs/lpsd.md "Pipeline").
 (The start-up epochs once reported quality 4 while 13-19 cm behind the truth; since 91183d9 a fix
 is validated only after the filter knows its velocity, and test_a_validated_epoch_is_within_5_cm
 guards that.)
@@ -347,14 +347,15 @@ def test_gpsd_position_against_truth(gpsd_run):
     errors_cm = 100 * np.array(errors)
     worst = int(np.argmax(errors_cm))
     # Where the worst is tells why (docs/lpsd.md "Where it stands": 3-6.6 s into the pass no
-    # camera sees a beacon abeam, and the along-track position rests on beacons 88-300 m ahead).
+    # camera sees a beacon abeam, and the along-track position rests on beacons 88-300 m ahead;
+    # with one filter model the TPVs there were 0.9-1.2 cm off).
     print(
         f"gpsd TPV vs truth: {len(errors_cm)} RTK-fixed TPVs, horizontal error max"
         f" {errors_cm.max():.2f} cm at {times_s[worst]:.1f} s of the pass,"
         f" RMS {math.sqrt(np.mean(errors_cm**2)):.2f} cm"
     )
     assert math.sqrt(np.mean(errors_cm**2)) <= 2.0
-    assert errors_cm.max() < 5.0
+    assert errors_cm.max() < 1.0, f"a TPV {errors_cm.max():.2f} cm off at {times_s[worst]:.1f} s"
 
 
 # --- the streams ---------------------------------------------------------------------------------
