@@ -4,7 +4,10 @@
 //                      [--failures N]       one JSON object on stdout
 //   lps-eval resection --table [--seed N]   Table 4-1: ours, the thesis baseline, the thesis
 //
-// Later studies (e.g. `lps-eval detect --scenario FILE`) add an entry to kCommands.
+//   lps-eval detect --scenario FILE [--frames N] [--seed N | --seeds FIRST-LAST]
+//                   [--exposure-us US] ...        detection against the simulator's truth
+// Later studies add an entry to kCommands.
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
@@ -126,6 +129,11 @@ constexpr std::string_view kUsage =
     "      --window-control       let the window controller set the readout window\n"
     "      --reject-one-frame-events  the detector takes back glint-like one-frame steps\n"
     "      --no-motion-compensation   the detector does not follow the image's global motion\n"
+    "      --seed N               the scenario's random seed instead of the file's (another\n"
+    "                             draw of the same scene: clocks, noise, scintillation, glints)\n"
+    "      --seeds FIRST-LAST     one run per seed: {scenario, seeds, summary (min / median /\n"
+    "                             max of each figure), runs (each run's object)}\n"
+    "      --exposure-us US       the sensor's exposure instead of the file's\n"
     "      --verbose N            trace every Nth frame on stderr\n"
     "\n"
     "resection prints one JSON object; lengths in cm unless the key says otherwise.\n"
@@ -267,6 +275,9 @@ int run_detect(const std::vector<std::string>& args) {
                       {"--window-control", false},
                       {"--reject-one-frame-events", false},
                       {"--no-motion-compensation", false},
+                      {"--seed", true},
+                      {"--seeds", true},
+                      {"--exposure-us", true},
                       {"--verbose", true}});
   lps::eval::DetectEvalConfig config;
   const auto scenario = opts.get("--scenario");
@@ -278,7 +289,62 @@ int run_detect(const std::vector<std::string>& args) {
   config.reject_one_frame_events = opts.has("--reject-one-frame-events");
   config.motion_compensation = !opts.has("--no-motion-compensation");
   config.verbose_every = static_cast<int>(opts.unsigned_integer("--verbose", 0));
-  std::cout << lps::eval::to_json(lps::eval::run_detect_eval(config)).dump() << '\n';
+  if (opts.has("--exposure-us")) {
+    const double us = opts.number("--exposure-us", 0);
+    if (!(us > 0 && us <= 1e6))
+      throw std::invalid_argument("--exposure-us must be within (0, 1e6] us, got " +
+                                  *opts.get("--exposure-us"));
+    config.exposure_us = us;
+  }
+  if (opts.has("--seed") && opts.has("--seeds"))
+    throw std::invalid_argument("give --seed N or --seeds FIRST-LAST, not both");
+  if (opts.has("--seed")) config.seed = opts.unsigned_integer("--seed", 1);
+  if (!opts.has("--seeds")) {
+    std::cout << lps::eval::to_json(lps::eval::run_detect_eval(config)).dump() << '\n';
+    return 0;
+  }
+  // Several draws of the same scene: each run's object and, per figure, min / median / max.
+  const std::string range = *opts.get("--seeds");
+  const std::size_t dash = range.find('-');
+  std::uint64_t first = 0, last = 0;
+  try {
+    std::size_t used = 0;
+    if (dash == std::string::npos || dash == 0) throw std::invalid_argument(range);
+    first = std::stoull(range.substr(0, dash), &used);
+    if (used != dash) throw std::invalid_argument(range);
+    last = std::stoull(range.substr(dash + 1), &used);
+    if (used != range.size() - dash - 1) throw std::invalid_argument(range);
+  } catch (const std::exception&) {
+    throw std::invalid_argument("--seeds must be FIRST-LAST (e.g. 1-8), got '" + range + "'");
+  }
+  if (last < first || last - first >= 1000)
+    throw std::invalid_argument("--seeds " + range + ": need FIRST <= LAST, at most 1000 seeds");
+  nlohmann::json runs = nlohmann::json::array();
+  std::map<std::string, std::vector<double>> figures;
+  for (std::uint64_t seed = first; seed <= last; ++seed) {
+    config.seed = seed;
+    const nlohmann::json j = lps::eval::to_json(lps::eval::run_detect_eval(config));
+    for (const char* key : {"detect_rate", "detect_rate_visible", "visible_fraction",
+                            "correct_id_rate", "acq_median_s", "acq_p95_s", "centroid_rmse_px",
+                            "centroid_crlb_ratio", "wrong_ids_per_decode"})
+      if (j.contains(key) && j[key].is_number()) figures[key].push_back(j[key].get<double>());
+    for (const char* key : {"wrong_ids", "ghost_ids", "mislocated"})
+      if (j.contains(key) && j[key].is_number()) figures[key].push_back(j[key].get<double>());
+    runs.push_back(j);
+  }
+  nlohmann::json summary = nlohmann::json::object();
+  for (auto& [key, v] : figures) {
+    std::sort(v.begin(), v.end());
+    const std::size_t n = v.size();
+    const double median = n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+    summary[key] = {{"min", v.front()}, {"median", median}, {"max", v.back()}, {"n", n}};
+  }
+  nlohmann::json out;
+  out["scenario"] = runs.front()["scenario"];
+  out["seeds"] = {first, last};
+  out["summary"] = summary;
+  out["runs"] = runs;
+  std::cout << out.dump() << '\n';
   return 0;
 }
 

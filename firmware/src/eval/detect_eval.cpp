@@ -55,6 +55,8 @@ double quantile(const std::vector<double>& sorted, double q) {
 nlohmann::json to_json(const DetectEvalResult& r) {
   nlohmann::json j;
   j["scenario"] = r.scenario;
+  j["seed"] = r.seed;
+  j["exposure_us"] = r.exposure_us;
   j["frames"] = r.frames;
   j["beacon_frames"] = r.beacon_frames;
   if (r.beacon_frames > 0) {
@@ -124,8 +126,13 @@ nlohmann::json to_json(const DetectEvalResult& r) {
 }
 
 DetectEvalResult run_detect_eval(const DetectEvalConfig& config) {
-  sim::Scenario scenario = sim::load_scenario(config.scenario_path);
+  sim::Scenario scenario =
+      sim::load_scenario(config.scenario_path, sim::default_camera_factory(), config.seed);
   if (config.frames > 0) scenario.frames = config.frames;
+  if (config.exposure_us) {
+    scenario.sensor.exposure_us = *config.exposure_us;
+    sim::validate(scenario);  // the exposure against the frame period, by name
+  }
   if (scenario.frames <= 0)
     throw std::invalid_argument("the scenario is unbounded: give --frames N");
   const sim::Sensor& sensor = scenario.sensor;
@@ -151,6 +158,8 @@ DetectEvalResult run_detect_eval(const DetectEvalConfig& config) {
 
   DetectEvalResult r;
   r.scenario = scenario.name;
+  r.seed = scenario.seed;
+  r.exposure_us = scenario.sensor.exposure_us;
   // An episode is one continuous stretch of a beacon in view; a jump of its true pixel (a
   // scenario's "hold" pose change teleports the camera) starts a new one that must re-acquire.
   struct Episode {

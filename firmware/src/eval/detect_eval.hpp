@@ -33,6 +33,10 @@ struct DetectEvalConfig {
   double match_px = 2.0;                 // an observation this close to the truth is that beacon
   int verbose_every = 0;                 // > 0: a trace of every Nth frame on stderr
   double jump_px = 20.0;  // a true pixel jumping this far between frames: a new episode
+  // Overrides of the scenario file (unset: the file's): its random seed (clock offsets, noise,
+  // scintillation, glints: another draw of the same scene) and its exposure.
+  std::optional<std::uint64_t> seed;
+  std::optional<double> exposure_us;
 };
 
 // One beacon's continuous stretch in view.
@@ -48,6 +52,8 @@ struct EpisodeResult {
 
 struct DetectEvalResult {
   std::string scenario;
+  std::uint64_t seed = 0;          // the scenario's, or the override
+  double exposure_us = 0;          // likewise
   std::int64_t frames = 0;         // frames processed
   std::int64_t beacon_frames = 0;  // scored beacon-frames after acquisition
   std::int64_t detected = 0;       // of which with a correct observation

@@ -520,7 +520,7 @@ void validate(const Scenario& s) {
 }
 
 Scenario parse_scenario(const std::string& text, const std::string& source,
-                        const CameraFactory& factory) {
+                        const CameraFactory& factory, std::optional<std::uint64_t> seed) {
   check_nesting(text, source);
   YAML::Node root;
   try {
@@ -540,6 +540,7 @@ Scenario parse_scenario(const std::string& text, const std::string& source,
   if (root["name"]) s.name = p.text(root["name"], "name");
   if (root["seed"])
     s.seed = static_cast<std::uint64_t>(p.integer(root["seed"], "seed", 0, (1ll << 62)));
+  if (seed) s.seed = *seed;  // before anything drawn at load (the beacons' clocks)
   if (root["start_time_ns"])
     s.start_time_ns = p.integer(root["start_time_ns"], "start_time_ns", 0, (1ll << 62));
   if (root["frames"]) s.frames = p.integer(root["frames"], "frames", 0, 1ll << 40);
@@ -573,12 +574,13 @@ Scenario parse_scenario(const std::string& text, const std::string& source,
   return s;
 }
 
-Scenario load_scenario(const std::string& path, const CameraFactory& factory) {
+Scenario load_scenario(const std::string& path, const CameraFactory& factory,
+                       std::optional<std::uint64_t> seed) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw ScenarioError(path + ": cannot open the scenario file");
   std::ostringstream ss;
   ss << in.rdbuf();
-  return parse_scenario(ss.str(), path, factory);
+  return parse_scenario(ss.str(), path, factory, seed);
 }
 
 }  // namespace lps::sim

@@ -255,11 +255,14 @@ CameraFactory default_camera_factory();
 
 // Parses and validates a scenario. Unknown keys, wrong types and out-of-range values throw
 // ScenarioError naming the file, line and key. `factory` may be empty: the model is then left
-// for the caller to set.
+// for the caller to set. `seed` replaces the file's `seed` (another draw of the same scene: the
+// beacons' random clock offsets and drifts, drawn here, and everything the camera draws).
 Scenario parse_scenario(const std::string& yaml_text, const std::string& source,
-                        const CameraFactory& factory = default_camera_factory());
+                        const CameraFactory& factory = default_camera_factory(),
+                        std::optional<std::uint64_t> seed = std::nullopt);
 Scenario load_scenario(const std::string& path,
-                       const CameraFactory& factory = default_camera_factory());
+                       const CameraFactory& factory = default_camera_factory(),
+                       std::optional<std::uint64_t> seed = std::nullopt);
 
 // Checks the cross-field rules (window inside the sensor, exposure inside the frame, IDs in the
 // codebook and unique ...). parse_scenario calls it; SyntheticCamera calls it again for scenarios

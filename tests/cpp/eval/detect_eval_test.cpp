@@ -92,5 +92,38 @@ TEST(DetectEval, NoonBeaconsAreIdentifiedWithinAPeriod) {
   }
 }
 
+// `lps-eval detect --seed / --seeds / --exposure-us`: another draw of the same scene, and the
+// same scene exposed longer (more photons against the same per-pixel S/B, a tighter bound).
+TEST(DetectEval, TheSeedAndExposureOverridesDrawAnotherSceneAndCollectMorePhotons) {
+  DetectEvalConfig c;
+  c.scenario_path = std::string(LPS_SOURCE_DIR) + "/tests/scenarios/noon_filter_200m.yaml";
+  const DetectEvalResult base = run_detect_eval(c);
+  c.seed = 7;
+  const DetectEvalResult other = run_detect_eval(c);
+  EXPECT_NE(base.seed, 7u);
+  EXPECT_EQ(other.seed, 7u);
+  ASSERT_TRUE(base.centroid_rmse_px && other.centroid_rmse_px);
+  EXPECT_NE(*base.centroid_rmse_px, *other.centroid_rmse_px);  // other noise, other errors
+  expect_clean(other);
+
+  c.seed.reset();
+  c.exposure_us = 2 * base.exposure_us;
+  const DetectEvalResult longer = run_detect_eval(c);
+  EXPECT_EQ(longer.exposure_us, 2 * base.exposure_us);
+  ASSERT_TRUE(base.centroid_crlb_px && longer.centroid_crlb_px);
+  // Twice the photons of spot and background: the bound falls by ~1/sqrt(2).
+  EXPECT_LT(*longer.centroid_crlb_px, 0.8 * *base.centroid_crlb_px);
+  EXPECT_GT(*longer.centroid_crlb_px, 0.6 * *base.centroid_crlb_px);
+  expect_clean(longer);
+
+  c.exposure_us = 4000;  // longer than the 3.33 ms frame
+  try {
+    run_detect_eval(c);
+    ADD_FAILURE() << "a 4 ms exposure at 300 fps was accepted";
+  } catch (const std::exception& e) {
+    EXPECT_NE(std::string(e.what()).find("exposure"), std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace lps::eval

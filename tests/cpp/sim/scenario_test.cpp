@@ -121,5 +121,24 @@ TEST(Scenario, ErrorsCarryTheLine) {
   }
 }
 
+// A seed given at load replaces the file's before the beacons' clocks are drawn (lps-eval detect
+// --seed): another draw of the scene; the file's own seed given again is the same draw.
+TEST(Scenario, ASeedAtLoadRedrawsTheBeaconsClocks) {
+  const std::string path = std::string(LPS_SOURCE_DIR) + "/tests/scenarios/default.yaml";
+  const Scenario file = load_scenario(path);
+  const Scenario same = load_scenario(path, default_camera_factory(), file.seed);
+  const Scenario other = load_scenario(path, default_camera_factory(), file.seed + 1);
+  EXPECT_EQ(other.seed, file.seed + 1);
+  ASSERT_EQ(file.beacons.beacons.size(), other.beacons.beacons.size());
+  int moved = 0;
+  for (std::size_t k = 0; k < file.beacons.beacons.size(); ++k) {
+    EXPECT_EQ(same.beacons.beacons[k].clock_offset_s, file.beacons.beacons[k].clock_offset_s);
+    EXPECT_EQ(same.beacons.beacons[k].drift_ppm, file.beacons.beacons[k].drift_ppm);
+    EXPECT_EQ(other.beacons.beacons[k].id, file.beacons.beacons[k].id);
+    if (other.beacons.beacons[k].clock_offset_s != file.beacons.beacons[k].clock_offset_s) ++moved;
+  }
+  EXPECT_EQ(moved, static_cast<int>(file.beacons.beacons.size()));
+}
+
 }  // namespace
 }  // namespace lps::sim
