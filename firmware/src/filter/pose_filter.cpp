@@ -248,12 +248,18 @@ PoseFilter::PoseFilter(FilterConfig config) : config_(config) {
   noise_[kQuiet].horizontal = config_.quiet_accel_psd_horizontal;
 }
 
+double PoseFilter::stationary_quiet_probability() const noexcept {
+  // Rates a (quiet -> manoeuvring) and b (back): the chain spends b / (a + b) of its time quiet.
+  const double a = 1.0 / config_.quiet_mean_duration_s;
+  const double b = 1.0 / config_.manoeuvre_mean_duration_s;
+  return b / (a + b);
+}
+
 void PoseFilter::transition(double dt, double p[kMaxModes][kMaxModes]) const noexcept {
-  // Rates a (quiet -> manoeuvring) and b (back); stationary probabilities b/(a+b), a/(a+b).
   const double a = 1.0 / config_.quiet_mean_duration_s;
   const double b = 1.0 / config_.manoeuvre_mean_duration_s;
   const double decay = std::exp(-(a + b) * std::max(dt, 0.0));
-  const double pi_quiet = b / (a + b), pi_manoeuvre = a / (a + b);
+  const double pi_quiet = stationary_quiet_probability(), pi_manoeuvre = 1.0 - pi_quiet;
   p[kQuiet][kQuiet] = pi_quiet + pi_manoeuvre * decay;
   p[kQuiet][0] = 1.0 - p[kQuiet][kQuiet];
   p[0][0] = pi_manoeuvre + pi_quiet * decay;
@@ -307,14 +313,8 @@ void PoseFilter::initialize(const PoseMeasurement& m) {
   }
   for (int j = 0; j < modes_; ++j) mode_[j] = s;
   // The models start at the chain's stationary probabilities.
-  probability_[0] = 1;
-  probability_[kQuiet] = 0;
-  if (modes_ == 2) {
-    const double a = 1.0 / config_.quiet_mean_duration_s;
-    const double b = 1.0 / config_.manoeuvre_mean_duration_s;
-    probability_[kQuiet] = b / (a + b);
-    probability_[0] = a / (a + b);
-  }
+  probability_[kQuiet] = modes_ == 2 ? stationary_quiet_probability() : 0.0;
+  probability_[0] = 1.0 - probability_[kQuiet];
   combine_modes();
   initialized_ = true;
   last_fix_t_ns_ = m.t_ns;

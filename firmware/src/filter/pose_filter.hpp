@@ -155,6 +155,8 @@ class PoseFilter {
 
   void initialize(const PoseMeasurement& m);
   void fuse_motion(const PoseMeasurement& m, FilterState* s) const noexcept;
+  // The Markov chain's long-run share of the quiet model (where a (re-)initialisation starts).
+  double stationary_quiet_probability() const noexcept;
   // P(mode i at t -> mode j at t + dt) of the Markov chain, p[i][j].
   void transition(double dt, double p[kMaxModes][kMaxModes]) const noexcept;
   // state_ from the models' states and probabilities.
