@@ -35,7 +35,7 @@ sensor:
   shutter: global
   line_time_us: 15.0
   vblank_lines: 30
-  exposure_us: 200
+  exposure_us: 800  # a quarter of the frame: docs/detection.md "Exposure" (200 us: 0.81 detected)
   frame_rate_hz: 300
   frame_jitter_us: 5
   drop_probability: 0.001

@@ -36,7 +36,7 @@ struct SourceConfig {
   // libcamera
   std::string camera;  // id or index; empty: the first
   int mode_width = 1456, mode_height = 1088, bit_depth = 10;
-  std::int64_t exposure_us = 200;
+  std::int64_t exposure_us = 800;  // the default scenario's (docs/detection.md "Exposure")
   double analogue_gain = 1.0;
   double frame_rate_hz = 300;
   std::string sensor_subdev;

@@ -97,6 +97,7 @@ Pipeline::Pipeline(const map::BeaconMap& map, const camera::Rig& rig,
   if (config_.epoch_period_ns <= 0) throw std::invalid_argument("pipeline: epoch period <= 0");
   records_.resize(kMaxRecords);
   comp_.resize(kMaxRecords);
+  later_.resize(kMaxRecords);
   has_new_.assign(map_->beacons().size(), 0);
   fused_.reserve(resect::kMaxBeacons);
   drift_fused_.reserve(resect::kMaxBeacons);
@@ -357,6 +358,17 @@ void Pipeline::close_epoch(const source::FrameView& frame) noexcept {
   e.frame_timestamp_ns = frame.timestamp_ns;
   e.t_ref_ns = epoch_end_ns_;
   e.utc_ns = epoch_end_utc_ns_;
+  // Bearings from after the epoch's instant belong to the epochs after it: those of the frame that
+  // closes it (the first past its end, exposed after it), and after a gap in the frames those
+  // that the late closes of the gap's epochs see. Set aside here, they are the next epoch's.
+  std::size_t now = 0, later = 0;
+  for (std::size_t i = 0; i < record_count_; ++i) {
+    if (records_[i].t_ns > e.t_ref_ns)
+      later_[later++] = records_[i];
+    else
+      records_[now++] = records_[i];
+  }
+  record_count_ = now;
   e.observations = static_cast<int>(record_count_);
   ++stats_.epochs;
 
@@ -628,13 +640,18 @@ void Pipeline::close_epoch(const source::FrameView& frame) noexcept {
   if (config_.carry_over_ns > 0)
     for (std::size_t i = 0; i < record_count_; ++i)
       if (records_[i].t_ns > e.t_ref_ns - config_.carry_over_ns) records_[kept++] = records_[i];
+  for (std::size_t i = 0; i < later; ++i) {
+    records_[kept] = later_[i];
+    records_[kept++].epoch = stats_.epochs;  // the epoch now open
+  }
   record_count_ = kept;
 
   bool validated_fix = false, degraded_fix = false;
   std::optional<resect::Pose> drift_pose;  // the validated fix's pose
-  // An epoch closed late after a gap in the frames (process()) has bearings from after its
-  // instant only, or from before the gap: moved over that long they are no fix. The filter's
-  // prediction carries the epoch (coasting, within max_coast_s), and the filter is not updated.
+  // An epoch closed a period or more late, after a gap in the frames (process()), has at most the
+  // few bearings from before the gap, and its sentence goes out late: the filter's prediction
+  // carries it (coasting, within max_coast_s), and the filter is not updated. The gap's other
+  // epochs have no bearings of their own and coast too.
   if (fused_.size() >= 3 && !late_close_) {
     resect::EstimatorOptions opts = config_.estimator;
     if (predicted) opts.prior_position_m = predicted->pose.position_m;  // t_ref's: a hint only

@@ -85,7 +85,9 @@ struct PipelineConfig {
   // docs/lpsd.md "Bearing sigma"), plus min_bearing_sigma_rad^2 (bias no fit sees).
   double fused_sigma_scale = 1.5;
   double min_bearing_sigma_rad = 3.5e-6;  // 0.0002 deg, added in quadrature
-  double pixel_sigma_floor_px = 0.02;     // floor of one centroid's sigma
+  // Floor of one centroid's sigma: a guard against a fit reporting none, below what a bright
+  // beacon's fit gives (0.02 px made beacon 5's fused bearings at 800 us 0.26 of their sigma).
+  double pixel_sigma_floor_px = 0.005;
   bool motion_compensation = true;
   // A beacon with no bearing in an epoch: its bearings of the previous epochs not older than
   // this (before t_ref) are compensated to t_ref and used instead (0: off).
@@ -238,7 +240,8 @@ class Pipeline {
   std::vector<FrontEnd> fronts_;
   filter::PoseFilter filter_;
   std::vector<Record> records_;
-  std::vector<Record> comp_;                                // scratch: records compensated to t_ref
+  std::vector<Record> comp_;   // scratch: records compensated to t_ref
+  std::vector<Record> later_;  // scratch: records from after the epoch being closed, for the next
   std::array<bool, resect::kMaxBeacons> fused_line_fit_{};  // per fused_: cold-start line fit
   // Cold start: each line-fitted beacon's bearing rate (tangent coordinates of `mean`, rad/s)
   // and its information, for the motion the fix initialises the filter with (cold_motion()).

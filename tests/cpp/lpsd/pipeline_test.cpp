@@ -257,7 +257,8 @@ TEST(Pipeline, AColdStartIsValidatedWithinItsThirdFix) {
 }
 
 // Frames lost for 0.35 s (the loop stalled, the camera dropped them): the epochs in the gap are
-// closed late from the bearings after it, so the output keeps its grid; fixes stay honest. A gap
+// closed late, one per frame after it, so the output keeps its grid; they have no bearings of
+// their own (those after the gap are the later epochs') and coast; fixes stay honest. A gap
 // longer than Pipeline::kCatchUpNs (a stalled source) skips its empty epochs.
 TEST(Pipeline, AShortGapInTheFramesKeepsTheEpochGrid) {
   const std::int64_t period = 100'000'000;  // firmware/config/default.yaml: 10 Hz
