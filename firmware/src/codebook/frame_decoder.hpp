@@ -9,8 +9,14 @@
 // decoded with ChipDecoder: a misaligned phase mixes neighbouring chips at every transition, and
 // trying one word per window keeps random flicker's false-decode chance at the per-word figure.
 // Dropped frames are harmless: slots are formed from timestamps, not frame counts; a slot left
-// empty reads as an unreliable off chip. A sample whose exposure straddles a boundary still
-// averages to the right side of the threshold when the exposure is at most one frame. Clock drift
+// empty reads as an unreliable off chip. A sample whose exposure straddles a boundary reads a
+// mix of its two chips; given the exposure (an eighth to a half of a frame), the phases are tried a
+// quarter frame apart and each phase leaves out the samples whose exposure may overlap one of its
+// boundaries (within half the exposure plus half the phase step), so every chip is read from the
+// frames wholly inside it. Without, a straddling sample is averaged into the chip its centre lies
+// in: on the right side of the threshold when the levels are linear, but a tracker's soft-limited
+// levels read a half-lit frame nearly as on, and an off chip between two on chips, each edge
+// half lit, then sits at the threshold (a beacon whose boundaries fall mid-exposure). Clock drift
 // of +-100 ppm moves boundaries by 0.4 % of a chip over a period (1.4 % over kMaxPeriods) and is
 // ignored. Outputs: ChipMatch
 // plus the estimated start time of code chip 0. Allocation-free: all scratch lives on the stack,
@@ -62,10 +68,14 @@ class FrameDecoder {
   // per window. Returns nullopt when the window is shorter than a period, holds more than
   // kMaxFrames samples, has no contrast, does not decode, or max_periods is outside
   // 1..kMaxPeriods.
-  std::optional<WindowMatch> decode(std::span<const FrameSample> frames,
-                                    int max_periods = 1) const noexcept;
+  // exposure_ns: the samples' exposure (0: unknown; under an eighth or over half a frame: no
+  // sample is left out).
+  std::optional<WindowMatch> decode(std::span<const FrameSample> frames, int max_periods = 1,
+                                    std::int64_t exposure_ns = 0) const noexcept;
 
  private:
+  double refine_phase(std::span<const FrameSample> frames, std::int64_t t0, double begin_rel,
+                      const ChipMatch& hit, std::int64_t exposure_ns) const noexcept;
   const ChipDecoder& chips_;
   FrameTiming timing_;
   int n_;

@@ -230,6 +230,112 @@ TEST(FrameDecoder, FoldingTwoPeriodsAveragesFadedChips) {
   EXPECT_GT(two, trials * 4 / 5);
 }
 
+// A tracker's levels are soft-limited (decode::BeaconTracker::soft_limit: tanh against the usual
+// on level), so a half-lit frame reads nearly as on; with every chip boundary in the middle of an
+// exposure (the worst phase: a beacon whose clock puts its edges there stays so for seconds) an
+// off chip between two on chips then averages to the threshold. Given the exposure, the decoder
+// leaves the straddling frames out and reads each chip from the frame wholly inside it.
+TEST(FrameDecoder, TheExposureGivenAStraddlingFrameIsLeftOut) {
+  const auto& f = fx();
+  const int n = f.book.length_chips();
+  const FrameDecoder dec(f.chips, {kChipNs, kFramesPerChip});
+  const double frame_ns = kChipNs / kFramesPerChip;
+  const double exposure_ns = 800e3;  // the default scenario's, a quarter of the frame
+  std::mt19937_64 rng(41);
+  std::normal_distribution<float> gauss(0.0f, 0.08f);
+  int plain = 0, gated = 0, wrong = 0;
+  const int trials = 1024;
+  for (int k = 0; k < trials; ++k) {
+    const std::uint32_t id = static_cast<std::uint32_t>(k) % f.book.size();
+    const Beacon beacon{f.book.word(id), n, kChipNs};
+    // Boundaries at t = 0 mod the chip: frame 0 centred on one, every other frame straddling.
+    auto s = film(beacon, 1e9, frame_ns, n * kFramesPerChip, exposure_ns, -1, rng);
+    for (FrameSample& x : s) x.level = std::tanh(2.5f * x.level) + gauss(rng);
+    const auto a = dec.decode(s);
+    const auto b = dec.decode(s, 1, static_cast<std::int64_t>(exposure_ns));
+    // The tracker's acceptance: confidence >= 0.40 (decode::TrackerConfig::min_confidence).
+    if (a && a->chip.id == id && a->chip.confidence >= 0.40f) ++plain;
+    if (b && b->chip.id == id && b->chip.confidence >= 0.40f) ++gated;
+    if (b && b->chip.id != id) ++wrong;
+  }
+  std::printf("boundaries mid-exposure, soft-limited levels: %d / %d IDs plain, %d gated\n", plain,
+              trials, gated);
+  EXPECT_GT(gated, trials * 9 / 10);
+  EXPECT_LT(plain, gated - trials / 5) << "the case is no test: the plain decoder reads it";
+  EXPECT_EQ(wrong, 0);
+}
+
+// Given the exposure, the phase comes from the levels too: exact (to the noise) when a boundary
+// lies inside an exposure, the middle of the gap between two exposures otherwise, which is as
+// good as the plain decoder's estimate there; never worse.
+TEST(FrameDecoder, TheExposureGivenChipZeroIsPlacedByTheStraddlingFrames) {
+  const auto& f = fx();
+  const int n = f.book.length_chips();
+  const FrameDecoder dec(f.chips, {kChipNs, kFramesPerChip});
+  const double frame_ns = kChipNs / kFramesPerChip;
+  const double exposure_ns = 800e3;
+  const double period = kChipNs * n;
+  std::mt19937_64 rng(5);
+  auto error_ns = [&](std::int64_t chip0) {
+    double off = std::fmod(static_cast<double>(chip0), period);
+    return std::abs(off > period / 2 ? off - period : off);
+  };
+  for (int ph = 0; ph < 32; ++ph) {
+    // The first sample's centre ph / 32 of a frame after a boundary.
+    const double t_start = 1e9 + ph * frame_ns / 32;
+    // A boundary a tenth of the exposure or more inside it (lit or dark for a tenth).
+    const bool straddles = std::min(ph, 32 - ph) * frame_ns / 32 < 0.4 * exposure_ns;
+    double worst_plain = 0, worst_gated = 0;
+    for (std::uint32_t id = 0; id < 64; ++id) {
+      const Beacon beacon{f.book.word(id), n, kChipNs};
+      const auto s =
+          film(beacon, t_start, frame_ns, n * kFramesPerChip, exposure_ns, -1, rng, 0.02);
+      const auto a = dec.decode(s);
+      const auto b = dec.decode(s, 1, static_cast<std::int64_t>(exposure_ns));
+      ASSERT_TRUE(a && b) << "phase " << ph << " id " << id;
+      ASSERT_EQ(b->chip.id, id);
+      worst_plain = std::max(worst_plain, error_ns(a->chip0_t_ns));
+      worst_gated = std::max(worst_gated, error_ns(b->chip0_t_ns));
+    }
+    if (straddles) {
+      EXPECT_LT(worst_gated, 0.05 * exposure_ns) << "phase " << ph << "/32 of a frame";
+    } else {
+      EXPECT_LT(worst_gated, worst_plain + 0.02 * frame_ns) << "phase " << ph << "/32 of a frame";
+    }
+  }
+}
+
+// Leaving samples out and trying twice the phases still decodes one word a window: random flicker
+// gives no more false IDs than the per-word figure.
+TEST(FrameDecoder, TheExposureGivenRandomFlickerStaysAtThePerWordRate) {
+  const auto& f = fx();
+  const int n = f.book.length_chips();
+  const FrameDecoder dec(f.chips, {kChipNs, kFramesPerChip});
+  std::mt19937_64 rng(17);
+  std::uniform_real_distribution<float> uniform(0.0f, 1.0f);
+  std::vector<FrameSample> window(n * kFramesPerChip);
+  const long trials = 300'000;
+  long hits = 0, confident = 0;
+  for (long t = 0; t < trials; ++t) {
+    const double t0 = 1e9 + uniform(rng) * kChipNs;
+    for (std::size_t i = 0; i < window.size(); ++i)
+      window[i] = {
+          static_cast<std::int64_t>(t0 + static_cast<double>(i) * kChipNs / kFramesPerChip),
+          uniform(rng)};
+    if (const auto m = dec.decode(window, 1, 800'000)) {
+      ++hits;
+      if (m->chip.confidence >= 0.40f) ++confident;
+    }
+  }
+  const double expected = false_decode_probability(f.book.params(), 1) * trials;
+  std::printf(
+      "random flicker, exposure given: %ld/%ld decoded (%ld at confidence >= 0.40), "
+      "per-word figure %.1f\n",
+      hits, trials, confident, expected);
+  EXPECT_LT(static_cast<double>(confident) / trials, 1e-4);
+  EXPECT_LT(static_cast<double>(hits), expected + 5 * std::sqrt(expected));
+}
+
 TEST(FrameDecoder, MaxPeriodsOutsideItsRangeDecodesNothing) {
   const auto& f = fx();
   const int n = f.book.length_chips();
