@@ -28,6 +28,11 @@ constexpr float kCodeOffSigma = 2.0f;
 constexpr double kCodeOnAmplitudeRatio = 0.1;
 constexpr float kCodeOnGlintFactor = 6.0f;
 constexpr double kCodeEdgeMargin = 0.05;  // chips kept clear of an exposure's ends
+// An exposure the code lights for this share or more is an on frame: given its exposure, the
+// decoder places chip 0 to tens of microseconds, and a boundary in the gap between two exposures
+// is then predicted inside one half the time (default pass at 1 ms: 11 of its 0.2 % missed
+// visible frames were such, fully lit, classified against the stricter unknown-state threshold).
+constexpr double kCodeOnLitShare = 0.75;
 // A fit one spot explains this badly (a glint beside or on it, a neighbour's light) gives no
 // centroid: over 10^5 glint frames this takes the centroid error from 1.9x to 1.15x the bound.
 constexpr double kMaxFitChi2 = 4.0;
@@ -221,8 +226,13 @@ BeaconTracker::CodeState BeaconTracker::code_state(const Track& t, std::int64_t 
     return ((word >> ((k + n) % n)) & 1u) != 0;
   };
   const bool a = bit(c0), b = bit(c1);
-  if (a != b) return CodeState::kUnknown;
-  return a ? CodeState::kOn : CodeState::kOff;
+  if (a == b) return a ? CodeState::kOn : CodeState::kOff;
+  // An edge within the margin: lit for most of the exposure is still an on frame (its spot is
+  // the beacon's, dimmer), but dark for most of it is no off frame (its light would enter the
+  // background).
+  const double edge = (c0 + 1) * chip;
+  const double lit = std::clamp((a ? edge - t0 : t1 - edge) / std::max(t1 - t0, 1.0), 0.0, 1.0);
+  return lit >= kCodeOnLitShare ? CodeState::kOn : CodeState::kUnknown;
 }
 
 // Moves the sampling centre, keeping the background patch where it overlaps (the rest is unknown,
@@ -779,9 +789,10 @@ bool BeaconTracker::soft_limit(const codebook::FrameSample* samples, const float
 }
 
 std::optional<codebook::WindowMatch> BeaconTracker::decode_soft(const codebook::FrameSample* soft,
-                                                                int n, int periods) noexcept {
+                                                                int n, int periods,
+                                                                std::int64_t exposure_ns) noexcept {
   ++stats_.decodes;
-  auto m = frames_.decode(std::span<const codebook::FrameSample>(soft, n), periods);
+  auto m = frames_.decode(std::span<const codebook::FrameSample>(soft, n), periods, exposure_ns);
   if (!m || m->chip.confidence < config_.min_confidence ||
       m->chip.distance > config_.max_chip_errors)
     return std::nullopt;
@@ -861,7 +872,7 @@ void BeaconTracker::try_decode(Track& t, const source::FrameView& f,
                     scratch_.data() + w))
       return std::nullopt;
     if (w > 0) ++stats_.history_decodes;
-    return decode_soft(scratch_.data(), n, periods);
+    return decode_soft(scratch_.data(), n, periods, f.exposure_ns);
   };
   const double own_span = static_cast<double>(own[live - 1].t_ns - own[0].t_ns);
   if (own_span < period - 2.5 * frame_ns_) load_history();

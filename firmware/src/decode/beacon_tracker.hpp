@@ -218,7 +218,7 @@ class BeaconTracker {
   // One decode of n soft samples over `periods` code periods: the match when it passes the
   // acceptance thresholds.
   std::optional<codebook::WindowMatch> decode_soft(const codebook::FrameSample* soft, int n,
-                                                   int periods) noexcept;
+                                                   int periods, std::int64_t exposure_ns) noexcept;
   void accept(Track& t, const codebook::WindowMatch& m) noexcept;
   void common_motion() noexcept;
   double jitter_px() const noexcept;

@@ -73,7 +73,33 @@ TEST(DetectEval, TheDefaultPassIdentifiesEveryBeaconWithinHalfASecond) {
   EXPECT_EQ(r.beacons_scored, 8);
   ASSERT_EQ(r.acquisition_s.size(), static_cast<std::size_t>(r.beacons_scored));
   EXPECT_LE(r.acquisition_s[r.acquisition_s.size() / 2 - 1], 0.25);  // sorted: the lower median
-  EXPECT_GE(rate(r.visible_detected, r.visible_frames), 0.98);
+  EXPECT_GE(rate(r.visible_detected, r.visible_frames), 0.985);      // measured 0.991
+}
+
+// Other draws of the default pass (its beacons' clocks, scintillation, noise): at 800 us a chip
+// boundary falls inside a quarter of the exposures. The decoder given the exposure reads each chip
+// from the frames wholly inside it (51 of these 56 beacons within 0.5 s without: seed 7's beacon 2,
+// its boundaries mid-exposure, at 0.73 s), and a frame the code lights for most of its exposure
+// is an on frame (of the visible frames 0.982-0.993 without, the chip 0 it places now being
+// precise enough to put a boundary just inside a fully lit exposure).
+TEST(DetectEval, OtherDrawsOfTheDefaultPassIdentifyNearlyEveryBeacon) {
+  DetectEvalConfig c;
+  c.scenario_path = std::string(LPS_SOURCE_DIR) + "/tests/scenarios/default.yaml";
+  int within = 0, scored = 0;
+  for (std::uint64_t seed = 2; seed <= 8; ++seed) {
+    SCOPED_TRACE(seed);
+    c.seed = seed;
+    const DetectEvalResult r = run_detect_eval(c);
+    EXPECT_EQ(r.wrong_ids, 0);
+    EXPECT_EQ(r.ghost_ids, 0);
+    EXPECT_EQ(r.mislocated, 0);
+    EXPECT_GE(r.beacons_within_half_s, r.beacons_scored - 1);
+    EXPECT_GE(rate(r.visible_detected, r.visible_frames), 0.985);
+    within += r.beacons_within_half_s;
+    scored += r.beacons_scored;
+  }
+  EXPECT_EQ(scored, 56);
+  EXPECT_GE(within, 53);  // measured 54
 }
 
 // Noon at 25-200 m with the bandpass filter and 25-100 m without (50 us exposure): every
