@@ -4,9 +4,12 @@ garbage written into the port while it streams, and configurations it must refus
 Needs the built lpsd (the lps_bin fixture) and gpsd (`make deps`).
 
 The issue asks for gpsd's TPV within 1 cm of the truth, and the gpsd test asserts it of every
-RTK-fixed TPV after the first SETTLE_S s (2026-12-24, sixth session, ten runs: RMS 0.21-0.26 cm,
-the largest 0.50-0.80 cm, at 4.4-6.3 s of the pass, where no camera sees a beacon abeam and the
-geometry is weakest along track: docs/lpsd.md "Where it stands"). Before the filter's quiet model
+RTK-fixed TPV after the first SETTLE_S s, on two draws of the default scenario: its own (seed 1)
+and seed 5, the worst of seeds 2-8 at the old 200 us exposure (1.23 cm). 2026-12-25, eighth
+session, four runs each at 800 us: seed 1 RMS 0.13-0.16 cm, the largest 0.36-0.40 cm; seed 5 RMS
+0.17 cm, the largest 0.40-0.55 cm; at 4.0-6.5 s of the pass, where no camera sees a beacon abeam
+and the geometry is weakest along track (docs/lpsd.md "Where it stands"). At 200 us, ten runs of
+seed 1 gave RMS 0.21-0.26 cm and maxima 0.50-0.80 cm. Before the filter's quiet model
 (docs/resection.md "Pose filter", IMM) six runs gave RMS 0.38-0.43 cm and maxima 0.88-1.24 cm,
 and the test asserted only RMS <= 2 cm and 5 cm (5.5 cm once in CI before the motion's error went
 into the bearings' covariance: docs/lpsd.md "Pipeline").
@@ -260,12 +263,30 @@ def watch_gpsd(link: Path, tmp: Path, lpsd: Lpsd) -> tuple[list[dict], list[str]
     ]
 
 
-@pytest.fixture(scope="module")
-def gpsd_run(lps_bin, tmp_path_factory):
+def with_seed(tmp: Path, seed: int):
+    """A config edit running the default scenario drawn with `seed` (its beacons' clocks, noise,
+    scintillation, glints) from a copy of the scenario file in tmp."""
+
+    def edit(cfg):
+        scenario = Path(cfg["source"]["scenario"])
+        text, n = re.subn(r"^seed: \d+$", f"seed: {seed}", scenario.read_text(), flags=re.M)
+        assert n == 1, f"{scenario} has no top-level seed line"
+        copy = tmp / f"scenario-seed{seed}.yaml"
+        copy.write_text(text)
+        cfg["source"]["scenario"] = str(copy)
+
+    return edit
+
+
+# The scenario's own draw and another: seed 5 of the default scenario was the worst of seeds 2-8
+# at the 200 us exposure (1.23 cm at 3-12 s of the pass; 0.43 cm at 800 us).
+@pytest.fixture(scope="module", params=[1, 5], ids=lambda seed: f"seed{seed}")
+def gpsd_run(request, lps_bin, tmp_path_factory):
     if not GPSD.exists():
         pytest.fail(f"{GPSD} is missing: run `make deps`")
     tmp = tmp_path_factory.mktemp("gpsd-run")
-    lpsd = Lpsd(lps_bin("lpsd"), tmp, write_config(tmp), duration_s=10)
+    config = write_config(tmp, edit=with_seed(tmp, request.param))
+    lpsd = Lpsd(lps_bin("lpsd"), tmp, config, duration_s=10)
     try:
         reports, nmea = watch_gpsd(lpsd.link, tmp, lpsd)
     finally:
