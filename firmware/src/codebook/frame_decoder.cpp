@@ -135,8 +135,9 @@ std::optional<WindowMatch> FrameDecoder::decode(std::span<const FrameSample> fra
 // The gated phases are a quarter frame apart and leave out different samples, so the best one
 // places the boundaries to within about a quarter frame. With the word known, each sample's level
 // is predicted as the share of its exposure the word lights; the phase whose predictions correlate
-// best with the levels (steps of a 128th of a chip over the best phase's chip, a parabola
-// through the highest three) is the estimate, from every sample, the straddling ones included.
+// best with the levels (steps of a 128th of a chip over half a chip either side of the best
+// phase; the middle of a tie, else a parabola through the highest three) is the estimate, from
+// every sample, the straddling ones included.
 double FrameDecoder::refine_phase(std::span<const FrameSample> frames, std::int64_t t0,
                                   double begin_rel, const ChipMatch& hit,
                                   std::int64_t exposure_ns) const noexcept {

@@ -29,9 +29,9 @@ constexpr double kCodeOnAmplitudeRatio = 0.1;
 constexpr float kCodeOnGlintFactor = 6.0f;
 constexpr double kCodeEdgeMargin = 0.05;  // chips kept clear of an exposure's ends
 // An exposure the code lights for this share or more is an on frame: given its exposure, the
-// decoder places chip 0 to tens of microseconds, and a boundary in the gap between two exposures
-// is then predicted inside one half the time (default pass at 1 ms: 11 of its 0.2 % missed
-// visible frames were such, fully lit, classified against the stricter unknown-state threshold).
+// decoder places chip 0 to tens of microseconds, and a boundary in the gap just after an exposure
+// is then placed inside it half the time (the default pass's seed 4 at 1 ms: 11 of its 17 missed
+// visible frames were such, fully lit, held to the stricter threshold of an unknown state).
 constexpr double kCodeOnLitShare = 0.75;
 // A fit one spot explains this badly (a glint beside or on it, a neighbour's light) gives no
 // centroid: over 10^5 glint frames this takes the centroid error from 1.9x to 1.15x the bound.
@@ -205,9 +205,9 @@ bool BeaconTracker::classify(const Track& t, float level, float sigma, CodeState
   return false;
 }
 
-// What the track's decoded code says of an exposure centred at t_ns: lit throughout, dark
-// throughout, or neither (a chip edge inside it, with a margin for the beacon's clock drift since
-// the decode, or no decode yet).
+// What the track's decoded code says of an exposure centred at t_ns: lit (throughout, or for
+// kCodeOnLitShare of it), dark throughout, or neither (a chip edge inside it, with a margin for the
+// beacon's clock drift since the decode, or no decode yet).
 BeaconTracker::CodeState BeaconTracker::code_state(const Track& t, std::int64_t t_ns,
                                                    std::int64_t exposure_ns) const noexcept {
   if (!t.identified || t.decodes == 0) return CodeState::kUnknown;
