@@ -80,7 +80,7 @@ TEST(DetectEval, TheDefaultPassIdentifiesEveryBeaconWithinHalfASecond) {
 // boundary falls inside a quarter of the exposures. The decoder given the exposure reads each chip
 // from the frames wholly inside it (51 of these 56 beacons within 0.5 s without: seed 7's beacon 2,
 // its boundaries mid-exposure, at 0.73 s), and a frame the code lights for most of its exposure
-// is an on frame (of the visible frames 0.982-0.993 without, the chip 0 it places now being
+// is an on frame (of the visible frames 0.983-0.993 without, the chip 0 it places now being
 // precise enough to put a boundary just inside a fully lit exposure).
 TEST(DetectEval, OtherDrawsOfTheDefaultPassIdentifyNearlyEveryBeacon) {
   DetectEvalConfig c;
