@@ -159,6 +159,32 @@ TEST(FrameDecoder, RefusesShortWindowsAndFlatSignals) {
   EXPECT_THROW(FrameDecoder(f.chips, {kChipNs, 1}), std::invalid_argument);
 }
 
+// Windows of uniform random levels at the frame rate, each starting at a random phase: how many
+// decode, and how many of those pass the tracker's acceptance (decode::TrackerConfig::
+// min_confidence, 0.40).
+struct FlickerDecodes {
+  long hits = 0, confident = 0;
+};
+FlickerDecodes random_flicker(const FrameDecoder& dec, int n, long trials, unsigned seed,
+                              std::int64_t exposure_ns) {
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<float> uniform(0.0f, 1.0f);
+  std::vector<FrameSample> window(n * kFramesPerChip);
+  FlickerDecodes r;
+  for (long t = 0; t < trials; ++t) {
+    const double t0 = 1e9 + uniform(rng) * kChipNs;
+    for (std::size_t i = 0; i < window.size(); ++i)
+      window[i] = {
+          static_cast<std::int64_t>(t0 + static_cast<double>(i) * kChipNs / kFramesPerChip),
+          uniform(rng)};
+    if (const auto m = dec.decode(window, 1, exposure_ns)) {
+      ++r.hits;
+      if (m->chip.confidence >= 0.40f) ++r.confident;
+    }
+  }
+  return r;
+}
+
 // Random per-frame flicker: the decoder decodes one chip word per window, so the per-window
 // false-decode rate is the per-word probability, below 1e-4.
 TEST(FrameDecoder, RandomFlickerFalseDecodeRate) {
@@ -166,23 +192,8 @@ TEST(FrameDecoder, RandomFlickerFalseDecodeRate) {
   const int n = f.book.length_chips();
   const FrameDecoder dec(f.chips, {kChipNs, kFramesPerChip});
   const unsigned seed = 99;
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<float> uniform(0.0f, 1.0f);
-  std::vector<FrameSample> window(n * kFramesPerChip);
   const long trials = 600'000;
-  long hits = 0, confident = 0;
-  for (long t = 0; t < trials; ++t) {
-    const double t0 = 1e9 + uniform(rng) * kChipNs;
-    for (std::size_t i = 0; i < window.size(); ++i)
-      window[i] = {
-          static_cast<std::int64_t>(t0 + static_cast<double>(i) * kChipNs / kFramesPerChip),
-          uniform(rng)};
-    if (const auto m = dec.decode(window)) {
-      ++hits;
-      // The tracker's acceptance (decode::TrackerConfig::min_confidence).
-      if (m->chip.confidence >= 0.40f) ++confident;
-    }
-  }
+  const auto [hits, confident] = random_flicker(dec, n, trials, seed, 0);
   const double bound = false_decode_probability(f.book.params(), 1);
   const double measured = static_cast<double>(hits) / trials;
   std::printf(
@@ -311,22 +322,8 @@ TEST(FrameDecoder, TheExposureGivenRandomFlickerStaysAtThePerWordRate) {
   const auto& f = fx();
   const int n = f.book.length_chips();
   const FrameDecoder dec(f.chips, {kChipNs, kFramesPerChip});
-  std::mt19937_64 rng(17);
-  std::uniform_real_distribution<float> uniform(0.0f, 1.0f);
-  std::vector<FrameSample> window(n * kFramesPerChip);
   const long trials = 300'000;
-  long hits = 0, confident = 0;
-  for (long t = 0; t < trials; ++t) {
-    const double t0 = 1e9 + uniform(rng) * kChipNs;
-    for (std::size_t i = 0; i < window.size(); ++i)
-      window[i] = {
-          static_cast<std::int64_t>(t0 + static_cast<double>(i) * kChipNs / kFramesPerChip),
-          uniform(rng)};
-    if (const auto m = dec.decode(window, 1, 800'000)) {
-      ++hits;
-      if (m->chip.confidence >= 0.40f) ++confident;
-    }
-  }
+  const auto [hits, confident] = random_flicker(dec, n, trials, 17, 800'000);
   const double expected = false_decode_probability(f.book.params(), 1) * trials;
   std::printf(
       "random flicker, exposure given: %ld/%ld decoded (%ld at confidence >= 0.40), "
