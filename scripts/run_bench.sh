@@ -10,6 +10,7 @@ timed() { run "$@" --benchmark_repetitions="$reps" --benchmark_report_aggregates
 timed "$build/bench/bench_resect"
 run "$build/bench/bench_resect_success"
 timed "$build/bench/bench_detect"
+run .venv/bin/python bench/detect_quality_bench.py --build "$build" --seeds "${BENCH_DETECT_SEEDS:-1-8}" --clutter-frames "${BENCH_CLUTTER_FRAMES:-100000}"
 run bash bench/beacond_lateness.sh "$build" 10
 run .venv/bin/python bench/host_tools_bench.py --build "$build" --log-seconds "${BENCH_LOG_SECONDS:-10}" --flash-mb "${BENCH_FLASH_MB:-10}" --text-too
 run .venv/bin/python bench/lpsd_bench.py --build "$build" --seconds "${BENCH_LPSD_SECONDS:-60}"
