@@ -262,9 +262,10 @@ double BeaconTracker::jitter_px() const noexcept {
 }
 
 namespace {
-// Pixels of a fitted patch far above the fitted spot (> kOutlierSigma) and at least 2 px from
-// its centre (Chebyshev) become non-finite, so the next fit skips them. True when 1 to
-// kMaxOutliers pixels went (more is not one glint beside one spot).
+// Pixels of a fitted patch far above the fitted spot (> kOutlierSigma: a glint) or below it (a
+// background pixel holding an old glint) and at least 2 px from its centre (Chebyshev) become
+// non-finite, so the next fit skips them. True when 1 to kMaxOutliers pixels went (more is not
+// one glint beside one spot).
 bool mask_outliers(std::array<float, BeaconTracker::kPatch * BeaconTracker::kPatch>& patch,
                    const detect::SpotFit& f, double background_var, double dn_per_e) noexcept {
   constexpr int n = BeaconTracker::kPatch;
@@ -288,7 +289,7 @@ bool mask_outliers(std::array<float, BeaconTracker::kPatch * BeaconTracker::kPat
           f.amplitude_dn * gx[static_cast<std::size_t>(u)] * gy[static_cast<std::size_t>(v)];
       const double e = p - m;
       const double var = background_var + dn_per_e * std::max(m, 0.0);
-      if (e > 0 && e * e > kOutlierSigma * kOutlierSigma * var) {
+      if (e * e > kOutlierSigma * kOutlierSigma * var) {
         if (masked == kMaxOutliers) return false;
         which[static_cast<std::size_t>(masked++)] = v * n + u;
       }
@@ -423,7 +424,10 @@ void BeaconTracker::sample(Track& t, const source::FrameView& f) noexcept {
   // A glint in the ring (a few pixels far above the rest for one frame) would take the level
   // down by its light / n, and a lit frame would read as dark: ring pixels more than 5 sigma
   // above the ring's median leave it. (A spot centred in the aperture puts under 1 % of its
-  // light in a ring pixel.)
+  // light in a ring pixel.) And below it: a glint taken into the background (an off frame
+  // filling pixels a re-centred patch had just uncovered) reads as a ring pixel far below the
+  // rest in every frame after, raising the level so that no frame is dark again and the
+  // background never mends (glints seed 8: a beacon of SNR 28 lost for 0.7 s).
   if (t.identified && level > -1e29f) {
     std::array<float, 16> values{}, raw{};
     int m = 0;
@@ -440,15 +444,15 @@ void BeaconTracker::sample(Track& t, const source::FrameView& f) noexcept {
     std::nth_element(raw.begin(), raw.begin() + m / 2, raw.begin() + m);
     const double raw_median =
         std::max(0.0, raw[static_cast<std::size_t>(m / 2)] - nm.black_level_dn);
-    const float clip = sorted[static_cast<std::size_t>(m / 2)] +
-                       5.0f * static_cast<float>(std::sqrt(
+    const float median = sorted[static_cast<std::size_t>(m / 2)];
+    const float clip = 5.0f * static_cast<float>(std::sqrt(
                                   bg_noise * (nm.dn_per_e * raw_median +
                                               nm.read_noise_dn * nm.read_noise_dn + 1.0 / 12.0)));
     float kept = 0;
     int n = 0;
     for (int i = 0; i < m; ++i) {
       const float v = values[static_cast<std::size_t>(i)];
-      if (v > clip) continue;
+      if (std::abs(v - median) > clip) continue;
       kept += v;
       ++n;
     }
@@ -567,12 +571,16 @@ void BeaconTracker::sample(Track& t, const source::FrameView& f) noexcept {
           b = v;
           continue;
         }
-        // A glint (or a neighbour's light) in an off frame must not enter the background.
+        // A glint (or a neighbour's light) in an off frame must not enter the background; one
+        // that did (filling a pixel the patch had just uncovered) is far above an off frame's
+        // value, which replaces it outright once the track is identified and its off frames
+        // are the code's. (Before the ID, over seeds 1-8, that put off two IDs past 0.5 s.)
         const float var = static_cast<float>(
             bn.dn_per_e * std::max(0.0, static_cast<double>(b) - bn.black_level_dn) +
             bn.read_noise_dn * bn.read_noise_dn + 1.0);
-        if (t.off_count > 2 && v > b && (v - b) * (v - b) > 36.0f * var) continue;
-        b += a * (v - b);
+        const bool outlier = (v - b) * (v - b) > 36.0f * var;
+        if (t.off_count > 2 && v > b && outlier) continue;
+        b += (t.identified && v < b && outlier ? 1.0f : a) * (v - b);
       }
     }
     ++t.off_count;
@@ -911,14 +919,12 @@ void BeaconTracker::accept(Track& t, const codebook::WindowMatch& m) noexcept {
       }
     }
   }
-  // Before the ID the lit position's velocity comes from 3x3 centroids, which a faint beacon on
-  // the horizon's edge pulls (default pass: -30 px/s for a still beacon); once identified the
-  // track fits the spot, and that velocity would take its prediction out of its background
-  // patch's cover and the search onto the edge (the farthest beacon's first fit came 0.14 s
-  // after its ID). The velocity starts afresh from its prior; the fits learn a real one quickly.
-  if (!t.identified && t.lit.started())
-    t.lit.start(t.lit.x(), t.lit.y(), std::max(t.lit.position_sigma(), kCentroidBiasPx),
-                t.lit.t_ns());
+  // The lit position's motion carries over from the centroids before the ID: a spot the vehicle's
+  // motion sweeps across the image (rolling shutter while driving: 100 px/s at the image's edge)
+  // goes dark for up to 8 frames right after its ID, and a velocity restarted from its prior
+  // (20 px/s) left it 3 px behind, out of the aperture's reach, for good. (The restart was meant
+  // for a faint beacon on the horizon's edge whose centroids pulled it to -30 px/s; measured over
+  // seeds 1-8 of every scenario, keeping it loses nothing there: docs/detection.md "Moving spots".)
   t.identified = true;
   t.id = m.chip.id;
   t.confidence = m.chip.confidence;

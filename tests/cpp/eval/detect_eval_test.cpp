@@ -63,9 +63,10 @@ TEST(DetectEval, LowSunKeepsTheFramesThePhotonsShow) {
 // The default pass (beacons at 65-370 m, the farthest at S/B 0.5-0.6 and scintillating): every
 // beacon gives an identified position within 0.5 s, half of them within 0.25 s. The faint ones'
 // modulation reaches the detector's threshold 15-60 frames after they came into view, so their
-// first windows start with the detector's history (median 0.327 s without); and a beacon on the
-// horizon is fitted soon after its ID because its track's velocity starts afresh there (the
-// farthest beacon's first fit came 0.14 s after its ID, at 0.513 s, without).
+// first windows start with the detector's history (median 0.327 s without). (A track's velocity
+// once restarted at its ID for the farthest beacon's sake, its first fit 0.14 s after its ID
+// without; it carries over now, and over seeds 1-8 this pass keeps every figure: below,
+// ASpotSweptAcrossTheImageKeepsItsTrackAfterItsId.)
 TEST(DetectEval, TheDefaultPassIdentifiesEveryBeaconWithinHalfASecond) {
   const DetectEvalResult r = run("default");
   // Its far beacons' fits 5 sigma off: 2 in 8,542 over 3000 frames, 1 in these 703.
@@ -100,6 +101,42 @@ TEST(DetectEval, OtherDrawsOfTheDefaultPassIdentifyNearlyEveryBeacon) {
   }
   EXPECT_EQ(scored, 56);
   EXPECT_GE(within, 53);  // measured 54
+}
+
+// The episode of beacon `id` in the scenario's draw `seed`.
+EpisodeResult episode(const std::string& name, std::uint64_t seed, std::uint32_t id) {
+  DetectEvalConfig c;
+  c.scenario_path = std::string(LPS_SOURCE_DIR) + "/tests/scenarios/" + name + ".yaml";
+  c.seed = seed;
+  const DetectEvalResult r = run_detect_eval(c);
+  EXPECT_EQ(r.wrong_ids, 0);
+  EXPECT_EQ(r.ghost_ids, 0);
+  for (const EpisodeResult& e : r.episodes)
+    if (e.id == id) return e;
+  ADD_FAILURE() << "no episode of beacon " << id;
+  return {};
+}
+
+// Driving past at 2 m/s with a rolling shutter, draw 7: beacon 5 comes into view at the image's
+// edge moving 100 px/s, is identified at 0.23 s and goes dark for 8 frames. Its track keeps the
+// velocity it had before the ID. (0.04 of its 25 frames detected with the velocity restarted at
+// the ID, the track left 3 px behind for good.)
+TEST(DetectEval, ASpotSweptAcrossTheImageKeepsItsTrackAfterItsId) {
+  const EpisodeResult e = episode("rolling_shutter_driving_2mps", 7, 5);
+  ASSERT_TRUE(e.acquisition_s);
+  EXPECT_LE(*e.acquisition_s, 0.5);
+  ASSERT_GE(e.beacon_frames, 20);
+  EXPECT_GE(rate(e.detected, e.beacon_frames), 0.95);  // measured 1.0
+}
+
+// Glints, draw 8: an off frame filled the pixels a re-centred patch had just uncovered while a
+// glint lay on them. The glint in the background reads as ring pixels far below the rest, which
+// the aperture leaves out, and the next off frame replaces it. (0.786 of beacon 2's 262 frames
+// detected without: no frame read as dark again, so the background never mended.)
+TEST(DetectEval, AGlintTakenIntoTheBackgroundIsMended) {
+  const EpisodeResult e = episode("glints", 8, 2);
+  ASSERT_GE(e.beacon_frames, 200);
+  EXPECT_GE(rate(e.detected, e.beacon_frames), 0.98);  // measured 1.0
 }
 
 // Noon at 25-200 m with the bandpass filter and 25-100 m without (50 us exposure): every
