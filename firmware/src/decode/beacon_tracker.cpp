@@ -996,8 +996,12 @@ std::span<const Observation> BeaconTracker::update(const source::FrameView& f,
                                    : t.frames_since_fit > kLostOnFrames &&
                                          static_cast<double>(f.timestamp_ns - t.lit.t_ns()) >
                                              kLostOnFrames * frame_ns_;
+    // Put back, the spot keeps its velocity (unless the camera shakes: then the velocity is the
+    // jitter's): a spot crossing the image at 100 px/s through a dark run was put back onto the
+    // region lagging behind it with its velocity restarted, and its aperture fell behind it
+    // (rolling shutter draw 5: beacon 1 of SNR 61 identified at 0.56 s).
     if (t.lit.started() && lost && std::hypot(t.lit.x() - r.x, t.lit.y() - r.y) > kLostDistancePx) {
-      t.lit.start(r.x, r.y, kRegionSigmaPx, t.lit.t_ns());
+      t.lit.restart_at(r.x, r.y, kRegionSigmaPx, shaking_frames_ == 0);
     }
     // The region is coarse (2x2 blocks); the fit wins once the track has one.
     if (!t.identified || t.off_count == 0) {

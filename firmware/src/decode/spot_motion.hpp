@@ -53,6 +53,16 @@ class SpotMotion {
     t_ns_ = t_ns;
   }
   void clear() { t_ns_ = 0; }
+  // The spot is somewhere else (the measurement time unchanged): its position restarts there,
+  // its velocity too unless keep_velocity (then its uncertainty returns to at least the prior's).
+  void restart_at(double x, double y, double sigma_px, bool keep_velocity) {
+    const double vx = vx_, vy = vy_, p11 = p11_;
+    start(x, y, sigma_px, t_ns_);
+    if (!keep_velocity) return;
+    vx_ = vx;
+    vy_ = vy;
+    p11_ = std::max(p11, p11_);
+  }
 
   // Where the spot is expected at t_ns (extrapolated from the last measurement).
   double predict_x(std::int64_t t_ns) const { return x_ + vx_ * seconds(t_ns); }

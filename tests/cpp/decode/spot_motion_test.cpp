@@ -1,5 +1,6 @@
 // Tests of the tracker's spot motion filter: a faint still spot's noise is not read as motion, a
-// bright moving spot's velocity is learnt, a shaking image is followed without a velocity.
+// bright moving spot's velocity is learnt, a shaking image is followed without a velocity, a spot
+// put back elsewhere keeps its velocity when asked.
 #include "decode/spot_motion.hpp"
 
 #include <gtest/gtest.h>
@@ -81,6 +82,30 @@ TEST(SpotMotion, StartMoveAndRestart) {
   EXPECT_EQ(m.t_ns(), 2 * kFrameNs);
   m.clear();
   EXPECT_FALSE(m.started());
+}
+
+// Put back somewhere else (a detector region, after a dark run): the position and its time as
+// given, the learnt velocity kept or restarted.
+TEST(SpotMotion, RestartAtKeepsTheVelocityWhenAsked) {
+  SpotMotion m;
+  const double v = 100.0;  // px/s
+  for (int i = 1; i <= 40; ++i) m.update(200.0 + v * i * kFrameNs * 1e-9, 80.0, 0.02, i * kFrameNs);
+  ASSERT_NEAR(m.vx(), v, 10.0);
+  const double learnt = m.vx();
+  SpotMotion kept = m, restarted = m;
+  kept.restart_at(190.0, 81.0, 1.0, true);
+  restarted.restart_at(190.0, 81.0, 1.0, false);
+  for (const SpotMotion* s : {&kept, &restarted}) {
+    EXPECT_DOUBLE_EQ(s->x(), 190.0);
+    EXPECT_DOUBLE_EQ(s->y(), 81.0);
+    EXPECT_DOUBLE_EQ(s->position_sigma(), 1.0);
+    EXPECT_EQ(s->t_ns(), m.t_ns());
+  }
+  EXPECT_DOUBLE_EQ(kept.vx(), learnt);
+  EXPECT_DOUBLE_EQ(restarted.vx(), 0.0);
+  // Kept, the prediction goes on moving from where it was put.
+  EXPECT_NEAR(kept.predict_x(m.t_ns() + 5 * kFrameNs), 190.0 + learnt * 5 * kFrameNs * 1e-9, 1e-9);
+  EXPECT_DOUBLE_EQ(restarted.predict_x(m.t_ns() + 5 * kFrameNs), 190.0);
 }
 
 }  // namespace

@@ -129,6 +129,16 @@ TEST(DetectEval, ASpotSweptAcrossTheImageKeepsItsTrackAfterItsId) {
   EXPECT_GE(rate(e.detected, e.beacon_frames), 0.95);  // measured 1.0
 }
 
+// Draw 5 of the same: beacon 1 (SNR 61) crosses the image at 100 px/s and is dark for 7 frames
+// before its ID; its lit position, put back onto the detector region lagging behind the spot,
+// keeps its velocity. (Identified at 0.56 s with the velocity restarted there, its aperture
+// behind the spot; 0.233 s now.)
+TEST(DetectEval, ASpotSweptAcrossTheImageIsIdentifiedWithinHalfASecond) {
+  const EpisodeResult e = episode("rolling_shutter_driving_2mps", 5, 1);
+  ASSERT_TRUE(e.acquisition_s);
+  EXPECT_LE(*e.acquisition_s, 0.5);
+}
+
 // Glints, draw 8: an off frame filled the pixels a re-centred patch had just uncovered while a
 // glint lay on them. The glint in the background reads as ring pixels far below the rest, which
 // the aperture leaves out, and the next off frame replaces it. (0.786 of beacon 2's 262 frames
