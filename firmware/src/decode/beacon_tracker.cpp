@@ -969,10 +969,22 @@ std::span<const Observation> BeaconTracker::update(const source::FrameView& f,
     Track& t = tracks_[static_cast<std::size_t>(ti)];
     t.associated = false;
     if (!t.active) continue;
+    // A young track that has seen its spot lit in the last few frames knows where the spot is
+    // better than its last region does: of the regions in its gate it takes the nearest to that
+    // lit prediction. (Glints draw 5: a glint's region merged with the beacon's for a frame and
+    // took a track 5 px off its spot; from the next frame the glint's region was nearer the track
+    // than the beacon's own, which lay inside the track's gate and so started no track either,
+    // and the ID waited 38 frames, until 0.513 s.)
+    const bool fresh =
+        !t.identified && t.lit.started() &&
+        static_cast<double>(f.timestamp_ns - t.lit.t_ns()) <= kLostOnFrames * frame_ns_;
+    const double near_x = fresh ? t.lit.predict_x(f.timestamp_ns) : t.x;
+    const double near_y = fresh ? t.lit.predict_y(f.timestamp_ns) : t.y;
     for (std::size_t ri = 0; ri < nr && np < kMaxPairs; ++ri) {
       const double dx = regions[ri].x - t.x, dy = regions[ri].y - t.y;
-      const double d2 = dx * dx + dy * dy;
-      if (d2 <= gate2) pairs_[np++] = {static_cast<float>(d2), ti, static_cast<int>(ri)};
+      if (dx * dx + dy * dy > gate2) continue;
+      const double nx = regions[ri].x - near_x, ny = regions[ri].y - near_y;
+      pairs_[np++] = {static_cast<float>(nx * nx + ny * ny), ti, static_cast<int>(ri)};
     }
   }
   std::sort(pairs_.begin(), pairs_.begin() + static_cast<std::ptrdiff_t>(np),

@@ -149,6 +149,16 @@ TEST(DetectEval, AGlintTakenIntoTheBackgroundIsMended) {
   EXPECT_GE(rate(e.detected, e.beacon_frames), 0.98);  // measured 1.0
 }
 
+// Glints, draw 5: for one frame a glint's region merged with beacon 5's (SNR 31) and took its
+// young track 5 px off the spot. From the next frame the track takes, of the regions in its gate,
+// the one nearest where it last saw its spot lit: the beacon's own. (Identified at 0.513 s when
+// it took the one nearest its last region, the glint's, for 38 frames; 0.25 s now.)
+TEST(DetectEval, AYoungTrackKeepsToItsSpotWhenAGlintsRegionMergesWithIt) {
+  const EpisodeResult e = episode("glints", 5, 5);
+  ASSERT_TRUE(e.acquisition_s);
+  EXPECT_LE(*e.acquisition_s, 0.3);
+}
+
 // Noon at 25-200 m with the bandpass filter and 25-100 m without (50 us exposure): every
 // beacon-frame, and the ID within a code period and a few frames (0.25 s; a period is 0.233 s).
 // A young track's off level comes from its off frames even when it is born in a long lit run.
