@@ -50,6 +50,10 @@ constexpr double kShakingSigmaPx = 0.3;
 // puts inside an on chip); then a detector region may put it back.
 constexpr int kLostOnFrames = 6;
 constexpr double kLostDistancePx = 2.0;  // and the region is this far off
+// Before an ID, the patch follows the lit position where the frame's region lies this near it
+// and the spot moves less than this (a glint beside it pulls a centroid, and its velocity, off).
+constexpr double kLitRegionAgreePx = 1.0;
+constexpr double kFollowSpotPxPerFrame = 0.1;
 constexpr double kKnownPositionSigmaPx = 0.25;
 constexpr int kKnownPositionFrames = 4;
 constexpr double kSlowSpotPxPerFrame = 0.05;  // and moves less than this
@@ -586,10 +590,19 @@ void BeaconTracker::sample(Track& t, const source::FrameView& f) noexcept {
     ++t.off_count;
     return;
   }
-  if (!t.identified) return;
-  // Keep the patch on the spot (the fit only follows what lies inside it).
-  if (std::abs(t.lit.x() - t.cx) > 1.5 || std::abs(t.lit.y() - t.cy) > 1.5)
+  // Keep the patch on the spot (the fit only follows what lies inside it). Before the ID the lit
+  // position is a 3x3 centroid's, which a glint beside the spot pulls: the patch follows it only
+  // where this frame's detector region agrees. (A young track's patch otherwise moves only with
+  // the regions, in steps of their 2x2 blocks: default draw 3's farthest beacon, drifting
+  // 3.4 px/s on the horizon's edge, left its aperture's background cover 1.5 px later, its raw
+  // centroids slid along the edge and it was not identified in the run's 1 s.)
+  const bool follow =
+      t.identified ||
+      (t.associated && std::hypot(t.x - t.lit.x(), t.y - t.lit.y()) < kLitRegionAgreePx &&
+       std::hypot(t.lit.vx(), t.lit.vy()) * 1e-9 * frame_ns_ < kFollowSpotPxPerFrame);
+  if (follow && (std::abs(t.lit.x() - t.cx) > 1.5 || std::abs(t.lit.y() - t.cy) > 1.5))
     recentre_in_view(t.lit.x(), t.lit.y());
+  if (!t.identified) return;
   const int vx = t.cx - w.x, vy = t.cy - w.y;
   if (t.off_count == 0) {
     ++stats_.no_background;

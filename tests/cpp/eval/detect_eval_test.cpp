@@ -100,7 +100,7 @@ TEST(DetectEval, OtherDrawsOfTheDefaultPassIdentifyNearlyEveryBeacon) {
     scored += r.beacons_scored;
   }
   EXPECT_EQ(scored, 56);
-  EXPECT_GE(within, 53);  // measured 54
+  EXPECT_GE(within, 54);  // measured 55 (54 before a young track's patch followed its spot)
 }
 
 // The episode of beacon `id` in the scenario's draw `seed`.
@@ -157,6 +157,20 @@ TEST(DetectEval, AYoungTrackKeepsToItsSpotWhenAGlintsRegionMergesWithIt) {
   const EpisodeResult e = episode("glints", 5, 5);
   ASSERT_TRUE(e.acquisition_s);
   EXPECT_LE(*e.acquisition_s, 0.3);
+}
+
+// The default pass's farthest beacon (11, ~370 m, S/B 0.6 on the horizon's edge, SNR ~9) drifts
+// 3.4 px/s across the image. Its young track's patch follows its lit position, so the aperture
+// keeps a known background under it. (Draw 3: never identified in the run's 1 s when the patch
+// moved only with the detector's coarse regions; the aperture left its cover, its centroids slid
+// along the edge and the track lost the spot. Draw 8: 0.62 s.)
+TEST(DetectEval, TheFarthestBeaconsYoungTrackKeepsItsBackgroundUnderIt) {
+  const EpisodeResult late = episode("default", 3, 11);
+  ASSERT_TRUE(late.acquisition_s);
+  EXPECT_LE(*late.acquisition_s, 0.6);  // measured 0.51
+  const EpisodeResult e = episode("default", 8, 11);
+  ASSERT_TRUE(e.acquisition_s);
+  EXPECT_LE(*e.acquisition_s, 0.5);
 }
 
 // Noon at 25-200 m with the bandpass filter and 25-100 m without (50 us exposure): every
