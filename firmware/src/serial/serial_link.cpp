@@ -195,6 +195,7 @@ WriteStatus SerialLink::write_all(std::string_view bytes, std::int64_t timeout_n
   const std::int64_t deadline = now_ns() + timeout_ns;
   const std::int64_t hard_deadline = deadline + 1'000'000'000;
   std::size_t done = 0;
+  bool reflushed = false;
   while (done < bytes.size()) {
     const ssize_t n = ::write(out_fd_, bytes.data() + done, bytes.size() - done);
     if (n > 0) {
@@ -204,6 +205,17 @@ WriteStatus SerialLink::write_all(std::string_view bytes, std::int64_t timeout_n
     if (n < 0 && errno != EAGAIN && errno != EINTR) {
       error_ = std::string("write: ") + std::strerror(errno);
       return WriteStatus::kError;
+    }
+    // A pty full although its queue was made room for: FIONREAD does not count what the kernel
+    // has yet to hand from the master's flip buffer to the slave's queue (a work queue, late on
+    // a loaded machine), so stale bytes still arrived. Nobody is reading; discard them and this
+    // epoch's own start with them, and write the epoch again whole (once per epoch).
+    if (pty_slave_fd_ >= 0 && !reflushed) {
+      reflushed = true;
+      tcflush(pty_slave_fd_, TCIFLUSH);
+      ++stale_flushes_;
+      done = 0;
+      continue;
     }
     const std::int64_t t = now_ns();
     if (t >= deadline && done == 0) return WriteStatus::kDropped;
