@@ -5,10 +5,12 @@ frames; min SBR 0.3): the same scene with other clocks, noise, scintillation and
 scenario, pooled over its draws: detection of beacon-frames after acquisition (and of those the
 photons show, SNR >= 5 in a 3x3 aperture), the share of beacons identified within 0.5 s, the
 median and p95 acquisition, wrong and ghost IDs per decode, the centroid's RMSE over its
-Cramer-Rao bound (min / median / max of the runs). Then the clutter runs: --clutter-frames
-frames each of glints, mains flicker, vibration and the default pass on their own seed, for
-ghost IDs over >= 10^5 frames. Last, each target with the figure pooled over the daylight field
-scenarios (all but night and the bench) and whether it is met. Figures in docs/detection.md.
+Cramer-Rao bound (min / median / max of the runs); and observations of beacons while something
+blocked their light (the occlusion scenario), which must be none. Then the clutter runs:
+--clutter-frames frames each of glints, mains flicker, vibration and the default pass on their
+own seed, for ghost IDs over >= 10^5 frames. Last, each target with the figure pooled over the
+daylight field scenarios (all but night, the bench and the occlusion scenario) and whether it is
+met. Figures in docs/detection.md.
 
 Usage: bench/detect_quality_bench.py [--build build] [--seeds 1-8] [--scenarios a,b]
        [--clutter-frames 100000] [--jobs 2] [--json FILE]
@@ -28,6 +30,9 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ROOT / "tests/scenarios"
 NOT_DAYLIGHT_FIELD = {"night", "bench"}  # the thesis' case; a workshop bench, not a field
+# The default pass again with beacons blocked: scored for what it reports of blocked beacons
+# (none may be), not pooled into the targets, where it would count the default pass twice.
+NOT_IN_TARGETS = NOT_DAYLIGHT_FIELD | {"occlusion"}
 CLUTTER = ("glints", "mains_flicker", "vibration", "default")
 HIGH_SNR = ("noon_filter_25m", "night", "bench")  # the centroid's 0.05 px target
 ACQUIRE_WITHIN_S = 0.5
@@ -43,6 +48,7 @@ def pool(runs: list[dict]) -> dict:
     """Counts summed over runs and their beacon episodes; ratios of the sums."""
     frames = beacon_frames = detected = visible = visible_detected = 0
     decodes = wrong = ghost = mislocated = 0
+    blocked_frames = blocked_observations = 0
     scored = within = 0
     acquisitions: list[float] = []
     for r in runs:
@@ -51,6 +57,8 @@ def pool(runs: list[dict]) -> dict:
         wrong += r["wrong_ids"]
         ghost += r["ghost_ids"]
         mislocated += r["mislocated"]
+        blocked_frames += r.get("occluded_frames", 0)
+        blocked_observations += r.get("occluded_observations", 0)
         for e in r["episodes"]:
             if not e["scored"]:
                 continue
@@ -77,6 +85,8 @@ def pool(runs: list[dict]) -> dict:
         "wrong_ids": wrong,
         "ghost_ids": ghost,
         "mislocated": mislocated,
+        "occluded_frames": blocked_frames,
+        "occluded_observations": blocked_observations,
         "detect_rate": detected / beacon_frames if beacon_frames else None,
         "detect_rate_visible": visible_detected / visible if visible else None,
         "detect_rate_runs": [r.get("detect_rate") for r in runs],
@@ -239,7 +249,15 @@ def main() -> int:
         clutter["names"] = list(clutter_runs)
         clutter["frames_asked"] = a.clutter_frames  # each; the camera drops 0.1 % of them
 
-    field_names = [n for n in names if n not in NOT_DAYLIGHT_FIELD]
+    blocked = pool([r for rs in runs.values() for r in rs])
+    if blocked["occluded_frames"]:
+        print(
+            f"\nobservations of beacons while their light was blocked: "
+            f"{blocked['occluded_observations']} in {blocked['occluded_frames']} blocked "
+            f"beacon-frames ({', '.join(n for n, p in rows.items() if p['occluded_frames'])})"
+        )
+
+    field_names = [n for n in names if n not in NOT_IN_TARGETS]
     field = pool([r for n in field_names for r in runs[n]])
     high = pool([r for n in HIGH_SNR if n in runs for r in runs[n]])
     high["names"] = [n for n in HIGH_SNR if n in runs]

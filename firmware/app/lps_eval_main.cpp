@@ -328,7 +328,7 @@ int run_detect(const std::vector<std::string>& args) {
                             "correct_id_rate", "acq_median_s", "acq_p95_s", "centroid_rmse_px",
                             "centroid_crlb_ratio", "wrong_ids_per_decode"})
       if (j.contains(key) && j[key].is_number()) figures[key].push_back(j[key].get<double>());
-    for (const char* key : {"wrong_ids", "ghost_ids", "mislocated"})
+    for (const char* key : {"wrong_ids", "ghost_ids", "mislocated", "occluded_observations"})
       if (j.contains(key) && j[key].is_number()) figures[key].push_back(j[key].get<double>());
     runs.push_back(j);
   }

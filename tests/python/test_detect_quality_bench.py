@@ -29,8 +29,10 @@ def episode(scored=True, acq=0.23, frames=100, detect=1.0, visible=1.0, visible_
     }
 
 
-def run(episodes, frames=300, decodes=10, wrong=0, ghost=0, ratio=1.1):
+def run(episodes, frames=300, decodes=10, wrong=0, ghost=0, ratio=1.1, blocked=(0, 0)):
     return {
+        "occluded_frames": blocked[0],
+        "occluded_observations": blocked[1],
         "frames": frames,
         "decodes": decodes,
         "wrong_ids": wrong,
@@ -45,7 +47,11 @@ def run(episodes, frames=300, decodes=10, wrong=0, ghost=0, ratio=1.1):
 
 def test_pool_sums_scored_episodes_and_counts_late_ids_as_misses():
     runs = [
-        run([episode(detect=0.9, visible=0.8, visible_detect=1.0), episode(acq=0.6)], ratio=1.3),
+        run(
+            [episode(detect=0.9, visible=0.8, visible_detect=1.0), episode(acq=0.6)],
+            ratio=1.3,
+            blocked=(30, 1),
+        ),
         run(
             [episode(acq=None, frames=0), episode(scored=False, frames=50, detect=0.0)],
             decodes=20,
@@ -65,6 +71,7 @@ def test_pool_sums_scored_episodes_and_counts_late_ids_as_misses():
     assert p["wrong_ids_per_decode"] == pytest.approx(2 / 30)
     assert p["centroid_crlb_ratio"] == pytest.approx([0.9, 1.1, 1.3])
     assert p["frames"] == 600
+    assert (p["occluded_frames"], p["occluded_observations"]) == (30, 1)  # the other run has none
 
 
 def test_poisson_upper_bound():

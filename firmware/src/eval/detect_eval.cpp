@@ -78,6 +78,8 @@ nlohmann::json to_json(const DetectEvalResult& r) {
   j["mislocated"] = r.mislocated;
   j["outliers_5sigma"] = r.outliers_5sigma;
   j["ghost_ids"] = r.ghost_ids;
+  j["occluded_frames"] = r.occluded_frames;
+  j["occluded_observations"] = r.occluded_observations;
   j["decodes"] = r.decodes;
   if (r.decodes > 0)
     j["wrong_ids_per_decode"] =
@@ -247,8 +249,10 @@ DetectEvalResult run_detect_eval(const DetectEvalConfig& config) {
     r.history_decodes += ts.history_decodes;
     const sim::FrameTruth& truth = camera.truth();
     const std::int64_t t_ns = view.timestamp_ns;
+    // A beacon whose light is blocked is out of view for its episodes: one that comes back after
+    // more than 8 frames starts a new one, whose acquisition is its re-identification.
     for (const sim::BeaconTruth& bt : truth.beacons) {
-      if (!bt.in_view) continue;
+      if (!bt.in_view || bt.occluded) continue;
       PerBeacon& pb = beacons[bt.id];
       const bool continuous = pb.episode >= 0 && pb.last_sequence + 8 > view.sequence &&
                               (bt.pixel - pb.last_pixel).norm() < config.jump_px;
@@ -277,6 +281,10 @@ DetectEvalResult run_detect_eval(const DetectEvalConfig& config) {
         } else {
           ++r.ghost_ids;
         }
+        continue;
+      }
+      if (b->occluded) {
+        ++r.occluded_observations;
         continue;
       }
       const double dx = o.x - b->pixel.x(), dy = o.y - b->pixel.y();
@@ -317,6 +325,10 @@ DetectEvalResult run_detect_eval(const DetectEvalConfig& config) {
     // Score beacon-frames (episodes start before the observations of the frame are scored).
     for (const sim::BeaconTruth& bt : truth.beacons) {
       if (!bt.in_view) continue;
+      if (bt.occluded) {
+        ++r.occluded_frames;
+        continue;
+      }
       const Episode& ep = episodes[static_cast<std::size_t>(beacons[bt.id].episode)];
       if (!ep.scored || ep.acquired_ns < 0 || bt.on_fraction < 0.999) continue;
       ++r.beacon_frames;

@@ -39,7 +39,7 @@ struct DetectEvalConfig {
   std::optional<double> exposure_us;
 };
 
-// One beacon's continuous stretch in view.
+// One beacon's continuous stretch in view (and unblocked: sim::Beacon::occluded_s).
 struct EpisodeResult {
   std::uint32_t id = 0;
   bool scored = false;                  // SBR >= min_sbr, and identified or in view >= 0.5 s
@@ -72,6 +72,9 @@ struct DetectEvalResult {
   std::int64_t mislocated = 0;       // the right ID more than match_px from its beacon, near none
   std::int64_t outliers_5sigma = 0;  // correct observations more than 5 of their sigmas off
   std::int64_t ghost_ids = 0;
+  // Frames a beacon in view had its light blocked (sim::Beacon::occluded_s; not beacon-frames),
+  // and observations of it in them: positions the photons never showed.
+  std::int64_t occluded_frames = 0, occluded_observations = 0;
   std::int64_t decodes = 0;  // accepted decodes (initial and re-decodes)
   std::int64_t timeouts = 0, errors = 0;
   std::int64_t window_changes = 0;

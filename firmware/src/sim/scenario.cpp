@@ -175,7 +175,7 @@ void parse_beacons(const Parser& p, const YAML::Node& n, BeaconSet& b, std::uint
     for (std::size_t i = 0; i < l.size(); ++i) {
       const std::string k = "beacons.list[" + std::to_string(i) + "]";
       const auto e = l[i];
-      p.check_map(e, k, {"id", "name", "position_m", "clock_offset_s", "drift_ppm"});
+      p.check_map(e, k, {"id", "name", "position_m", "clock_offset_s", "drift_ppm", "occluded_s"});
       Beacon bc;
       if (!e["id"]) p.fail(e, k + ".id", "missing");
       if (!e["position_m"]) p.fail(e, k + ".position_m", "missing");
@@ -186,6 +186,21 @@ void parse_beacons(const Parser& p, const YAML::Node& n, BeaconSet& b, std::uint
       if (e["clock_offset_s"])
         bc.clock_offset_s = p.number(e["clock_offset_s"], k + ".clock_offset_s", -1e6, 1e6);
       if (e["drift_ppm"]) bc.drift_ppm = p.number(e["drift_ppm"], k + ".drift_ppm", -1e4, 1e4);
+      if (const auto o = e["occluded_s"]) {
+        const std::string ko = k + ".occluded_s";
+        if (!o.IsSequence() || o.size() > 1000)
+          p.fail(o, ko, "expected a list of [from, to] intervals in s (at most 1000)");
+        for (std::size_t j = 0; j < o.size(); ++j) {
+          const std::string kj = ko + "[" + std::to_string(j) + "]";
+          if (!o[j].IsSequence() || o[j].size() != 2) p.fail(o[j], kj, "expected [from, to] in s");
+          const double from = p.number(o[j][0], kj + "[0]", 0, 1e7);
+          const double to = p.number(o[j][1], kj + "[1]", 0, 1e7);
+          if (!(to > from)) p.fail(o[j], kj, "must end after it starts");
+          if (!bc.occluded_s.empty() && from < bc.occluded_s.back().second)
+            p.fail(o[j], kj, "must start after the interval before it ends");
+          bc.occluded_s.emplace_back(from, to);
+        }
+      }
       b.beacons.push_back(bc);
     }
   }

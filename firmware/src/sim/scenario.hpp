@@ -65,6 +65,14 @@ struct Beacon {
   Eigen::Vector3d position_m = Eigen::Vector3d::Zero();
   double clock_offset_s = 0;  // beacon clock minus simulation clock at t = 0
   double drift_ppm = 0;       // beacon clock rate error: +100 runs 100 ppm fast
+  // Intervals [from, to) in s of the run's time (from its first frame) when something between
+  // the camera and the beacon blocks its light: a person, a vehicle, a bale. Ascending, apart.
+  std::vector<std::pair<double, double>> occluded_s;
+  bool occluded_at(double t_s) const {
+    for (const auto& [from, to] : occluded_s)
+      if (t_s >= from && t_s < to) return true;
+    return false;
+  }
 };
 
 struct BeaconSet {

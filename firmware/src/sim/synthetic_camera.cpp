@@ -554,8 +554,9 @@ struct SyntheticCamera::Impl {
       const bool visible =
           draw && px.x() > win.x - kMaxSpotRadius && px.x() < win.x + win.width + kMaxSpotRadius &&
           px.y() > win.y - kMaxSpotRadius && px.y() < win.y + win.height + kMaxSpotRadius;
+      bt.occluded = b.occluded_at(t_row);
       const double peak = add_spot(px.x(), px.y(), bt.signal_e * bt.scintillation_gain, core, halo,
-                                   share, weight, visible);
+                                   share, weight, visible && !bt.occluded);
       bt.peak_sbr = bt.background_e > 0 ? bt.signal_e * peak / bt.background_e : 0.0;
     }
     if (!draw) return;

@@ -33,6 +33,7 @@ struct BeaconTruth {
   double range_m = 0;              // camera centre to beacon
   double scintillation_gain = 1;   // this frame's log-normal intensity factor (mean 1)
   double row_mid_exposure_ns = 0;  // mid-exposure time of the row the spot lies on (absolute)
+  bool occluded = false;           // its light blocked at that time (Beacon::occluded_s): not drawn
 };
 
 struct FrameTruth {

@@ -35,6 +35,7 @@ std::string truth_json_line(const FrameTruth& t) {
     o["range_m"] = b.range_m;
     o["scintillation_gain"] = b.scintillation_gain;
     o["row_mid_exposure_ns"] = std::llround(b.row_mid_exposure_ns);
+    o["occluded"] = b.occluded;
     bs.push_back(std::move(o));
   }
   return j.dump();

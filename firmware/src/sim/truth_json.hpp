@@ -3,7 +3,7 @@
 // Fields (docs/scenarios.md): sequence, timestamp_ns, dropped, position_m [x, y, z],
 // R_world_body (row-major 3x3), rpy_deg [roll, pitch, yaw], beacons: [{id, in_view, on,
 // on_fraction, pixel [u, v] (omitted when the beacon does not project), signal_e, background_e,
-// peak_sbr, range_m, scintillation_gain, row_mid_exposure_ns}]. Full double precision.
+// peak_sbr, range_m, scintillation_gain, row_mid_exposure_ns, occluded}]. Full double precision.
 #pragma once
 
 #include <string>

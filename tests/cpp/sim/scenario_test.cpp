@@ -26,6 +26,7 @@ const char* const kNamed[] = {"default",
                               "mains_flicker",
                               "vibration",
                               "rolling_shutter_driving_2mps",
+                              "occlusion",
                               "bench"};
 
 TEST(Scenario, TheNamedSetIsExactlyTheFilesAndEachRenders) {
@@ -82,6 +83,13 @@ TEST(Scenario, BadFilesGiveClearErrors) {
   expect_error(replace(good, "{id: 3,", "{id: 5000,"), "beacons", "outside the codebook");
   expect_error(replace(good, "  list:\n", "  list:\n    - {id: 3, position_m: [1, 2, 3]}\n"),
                "beacons", "used twice");
+  expect_error(replace(good, "drift_ppm: 50}", "drift_ppm: 50, occluded_s: [[0.5, 0.2]]}"),
+               "beacons.list[0].occluded_s[0]", "must end after it starts");
+  expect_error(
+      replace(good, "drift_ppm: 50}", "drift_ppm: 50, occluded_s: [[0.1, 0.5], [0.4, 1]]}"),
+      "beacons.list[0].occluded_s[1]", "must start after the interval before it ends");
+  expect_error(replace(good, "drift_ppm: 50}", "drift_ppm: 50, occluded_s: [0.1, 0.5]}"),
+               "beacons.list[0].occluded_s[0]", "expected [from, to] in s");
   expect_error(replace(good, "[50, 0, 2]", "[50, 0]"), "beacons.list[0].position_m",
                "expected [x, y, z]");
   expect_error(replace(good, "vehicle:\n", "vehicles:\n"), "key 'vehicles'", "unknown key");

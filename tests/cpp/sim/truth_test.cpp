@@ -1,6 +1,7 @@
 // Ground truth: the truth pixel is the camera model's projection of the beacon at the true pose
 // (at the row's time under a rolling shutter), the rendered spot's centroid lands on it, and a
 // seed reproduces every pixel.
+#include <array>
 #include <cmath>
 #include <vector>
 
@@ -133,6 +134,46 @@ TEST(Truth, SpotEnergyIsConserved) {
     double sum = 0;
     for (int i = 0; i < 64 * 64; ++i) sum += lit[i] / nl - dark[i] / nd;
     EXPECT_NEAR(sum / s.sensor.dn_per_e() / signal, 1.0, 0.01) << signal << " e";
+  }
+}
+
+// A beacon blocked (Beacon::occluded_s) is not drawn, and its truth says so, only while blocked.
+TEST(Truth, AnOccludedBeaconIsNotDrawn) {
+  const std::string y = test::minimal_yaml(
+      "  window: [96, 64, 64, 64]\n  bit_depth: 16\n  full_well_e: 100000\n"
+      "  conversion_gain_dn_per_e: 1\n",
+      "scene: {sun: {elevation_deg: 60, irradiance_scale: 0.01}}\n");
+  Scenario s = parse_scenario(y, "occluded.yaml");
+  s.beacons.beacons[0].position_m = {50, 0.05, 2.03};
+  s.beacons.beacons[0].occluded_s = {{0.2, 0.6}};
+  SyntheticCamera cam(s);
+  cam.start();
+  // Per part (before / during / after the block): lit minus dark frames' mean sum, in e.
+  std::array<std::vector<double>, 2> lit, dark;
+  std::array<int, 2> nl{}, nd{};
+  for (auto& v : lit) v.assign(64 * 64, 0.0);
+  for (auto& v : dark) v.assign(64 * 64, 0.0);
+  double signal = 0;
+  for (int k = 0; k < 240; ++k) {
+    const auto f = test::next_frame(cam);
+    const BeaconTruth& b = cam.truth().beacons[0];
+    const double t_s = (b.row_mid_exposure_ns - static_cast<double>(s.start_time_ns)) * 1e-9;
+    EXPECT_EQ(b.occluded, t_s >= 0.2 && t_s < 0.6) << t_s;
+    if (b.on_fraction != 1 && b.on_fraction != 0) continue;
+    signal = b.signal_e;
+    const std::size_t part = b.occluded ? 1 : 0;
+    auto& acc = b.on_fraction == 1 ? lit[part] : dark[part];
+    (b.on_fraction == 1 ? nl : nd)[part]++;
+    for (int i = 0; i < 64 * 64; ++i) acc[static_cast<std::size_t>(i)] += f.pixels[i];
+  }
+  for (std::size_t part = 0; part < 2; ++part) {
+    SCOPED_TRACE(part);
+    ASSERT_GT(nl[part], 10);
+    ASSERT_GT(nd[part], 10);
+    double sum = 0;
+    for (std::size_t i = 0; i < 64 * 64; ++i)
+      sum += lit[part][i] / nl[part] - dark[part][i] / nd[part];
+    EXPECT_NEAR(sum / s.sensor.dn_per_e() / signal, part == 0 ? 1.0 : 0.0, 0.02) << signal << " e";
   }
 }
 
