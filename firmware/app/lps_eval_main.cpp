@@ -129,6 +129,7 @@ constexpr std::string_view kUsage =
     "      --window-control       let the window controller set the readout window\n"
     "      --reject-one-frame-events  the detector takes back glint-like one-frame steps\n"
     "      --no-motion-compensation   the detector does not follow the image's global motion\n"
+    "      --aperture-level       the tracker's levels are the 3x3 sum, not PSF-weighted\n"
     "      --seed N               the scenario's random seed instead of the file's (another\n"
     "                             draw of the same scene: clocks, noise, scintillation, glints)\n"
     "      --seeds FIRST-LAST     one run per seed: {scenario, seeds, summary (min / median /\n"
@@ -275,6 +276,7 @@ int run_detect(const std::vector<std::string>& args) {
                       {"--window-control", false},
                       {"--reject-one-frame-events", false},
                       {"--no-motion-compensation", false},
+                      {"--aperture-level", false},
                       {"--seed", true},
                       {"--seeds", true},
                       {"--exposure-us", true},
@@ -288,6 +290,7 @@ int run_detect(const std::vector<std::string>& args) {
   config.window_control = opts.has("--window-control");
   config.reject_one_frame_events = opts.has("--reject-one-frame-events");
   config.motion_compensation = !opts.has("--no-motion-compensation");
+  config.psf_weighted_level = !opts.has("--aperture-level");
   config.verbose_every = static_cast<int>(opts.unsigned_integer("--verbose", 0));
   if (opts.has("--exposure-us")) {
     const double us = opts.number("--exposure-us", 0);

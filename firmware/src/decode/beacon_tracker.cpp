@@ -26,6 +26,16 @@ constexpr float kGlintFactor = 3.0f;  // a level this many times the usual on le
 constexpr float kCodeOnSigma = 2.0f;
 constexpr float kCodeOffSigma = 2.0f;
 constexpr double kCodeOnAmplitudeRatio = 0.1;
+// And the fit's own floor there: its SNR (amplitude / its sigma) at least 4 instead of
+// min_fit_snr. The fit starts where the track predicts the spot, in a frame the code lights;
+// the default pass's far beacons (S/B 0.5, scintillation index ~1) keep 0.938 -> 0.958 of their
+// frames (seeds 1-8), with none mislocated nor 5 sigma off, the centroid's RMSE still
+// 1.03-1.17x its Cramer-Rao bound (at 3.5: 0.966, likewise clean; docs/detection.md).
+constexpr double kCodeOnFitSnr = 4.0;
+// An identified track's fit farther from its prediction than this many of their combined
+// standard deviations, and than kFitGateMinPx, is not its beacon.
+constexpr double kFitGateSigmas = 4.0;
+constexpr double kFitGateMinPx = 1.5;
 constexpr float kCodeOnGlintFactor = 6.0f;
 constexpr double kCodeEdgeMargin = 0.05;  // chips kept clear of an exposure's ends
 // An exposure the code lights for this share or more is an on frame: given its exposure, the
@@ -56,6 +66,8 @@ constexpr double kLitRegionAgreePx = 1.0;
 constexpr double kFollowSpotPxPerFrame = 0.1;
 constexpr double kKnownPositionSigmaPx = 0.25;
 constexpr int kKnownPositionFrames = 4;
+// A spot anywhere on a pixel, uniformly: its position's standard deviation on that pixel.
+constexpr double kUnknownSubPixelSigmaPx = 0.29;
 constexpr double kSlowSpotPxPerFrame = 0.05;  // and moves less than this
 // A spot this far from its patch's centre at most, where the view's edge holds the patch in.
 constexpr int kEdgeOffsetPx = 2;
@@ -91,6 +103,22 @@ BeaconTracker::BeaconTracker(const codebook::ChipDecoder& chips, TrackerConfig c
   sort_scratch_.resize(kHistory);
   pairs_.resize(kMaxPairs);
   region_used_.resize(detect::FrameDifferencer::kMaxRegions);
+  // The PSF's shares of a spot on a pixel's centre, in its 3x3 (1D; widened by the spot's place
+  // on the pixel), to search with when the level is PSF-weighted: the plain sum's best position
+  // is often a pixel off a faint spot (its 3x3 still holds 85 % of the light), where the weights
+  // would miss most of it.
+  const std::array<double, 3> g = psf_shares(0.0, kUnknownSubPixelSigmaPx);
+  double sw = 0, sw2 = 0;
+  for (std::size_t i = 0; i < 3; ++i) {
+    centre_w_[i] = static_cast<float>(g[i]);
+    for (std::size_t j = 0; j < 3; ++j) {
+      const double wt = g[i] * g[j];
+      sw += wt;
+      sw2 += wt * wt;
+    }
+  }
+  centre_scale_ = static_cast<float>(sw / sw2);
+  centre_sum_ = static_cast<float>(sw);
 }
 
 void BeaconTracker::reset() {
@@ -306,6 +334,17 @@ bool mask_outliers(std::array<float, BeaconTracker::kPatch * BeaconTracker::kPat
 }
 }  // namespace
 
+std::array<double, 3> BeaconTracker::psf_shares(double d, double position_sigma_px) const noexcept {
+  const double psf = config_.fit.psf_sigma_px;
+  const double s =
+      std::max(std::sqrt(psf * psf + position_sigma_px * position_sigma_px), 0.1) * std::sqrt(2.0);
+  std::array<double, 3> g{};
+  for (int k = -1; k <= 1; ++k)
+    g[static_cast<std::size_t>(k + 1)] =
+        0.5 * (std::erf((k + 0.5 - d) / s) - std::erf((k - 0.5 - d) / s));
+  return g;
+}
+
 void BeaconTracker::sample(Track& t, const source::FrameView& f) noexcept {
   const source::Window& w = f.window;
   if (f.width < kPatch || f.height < kPatch) return;
@@ -388,12 +427,18 @@ void BeaconTracker::sample(Track& t, const source::FrameView& f) noexcept {
       t.lit.position_sigma() < kKnownPositionSigmaPx &&
       std::hypot(t.lit.vx(), t.lit.vy()) * 1e-9 * frame_ns_ < kSlowSpotPxPerFrame)
     reach = 0;
+  // (Identified tracks only: a young track's levels feed its first decodes, and weighted they
+  // cost more IDs than they bring, measured over seeds 1-8 of every scenario: docs/detection.md.)
+  const bool weighted = config_.psf_weighted_level && t.identified;
+  const std::array<float, 3> centre_w = weighted ? centre_w_ : std::array<float, 3>{1, 1, 1};
+  const float centre_scale = weighted ? centre_scale_ : 1.0f;
+  const float centre_sum = weighted ? centre_sum_ : 9.0f;
   for (int oy = -reach; oy <= reach; ++oy) {
     for (int ox = -reach; ox <= reach; ++ox) {
       const int cx = px0 + ox, cy = py0 + oy;
       if (cx < 1 || cy < 1 || cx > f.width - 2 || cy > f.height - 2) continue;
       if (temporal && !covered(cx, cy)) continue;
-      float in_sum = 0, ring_sum = 0;
+      float in_sum = 0, ring_sum = 0, weighted_in = 0;
       int n = 0;
       const bool whole = cx >= 2 && cy >= 2 && cx + 2 < f.width && cy + 2 < f.height;
       for (int dy = -2; dy <= 2; ++dy) {
@@ -405,13 +450,17 @@ void BeaconTracker::sample(Track& t, const source::FrameView& f) noexcept {
               static_cast<float>(row[cx + dx]) - (temporal ? bg_at(cx + dx, cy + dy) : 0.0f);
           if (std::abs(dx) <= 1 && std::abs(dy) <= 1) {
             in_sum += v;
+            weighted_in += centre_w[static_cast<std::size_t>(dx + 1)] *
+                           centre_w[static_cast<std::size_t>(dy + 1)] * v;
           } else {
             ring_sum += v;
             ++n;
           }
         }
       }
-      const float l = in_sum - (9.0f / static_cast<float>(n)) * ring_sum;
+      const float l =
+          weighted ? centre_scale * (weighted_in - (centre_sum / static_cast<float>(n)) * ring_sum)
+                   : in_sum - (9.0f / static_cast<float>(n)) * ring_sum;
       if (l > level) {
         level = l;
         core = in_sum;
@@ -484,8 +533,51 @@ void BeaconTracker::sample(Track& t, const source::FrameView& f) noexcept {
     }
   }
   const double ring_bg = std::max(0.0, raw_ring / static_cast<double>(raw_n) - nm.black_level_dn);
+  // The level as the PSF weighs it: the 3x3's pixels above the ring's background, each weighted
+  // by the PSF's share of the spot in it (the spot where the prediction puts it, within the
+  // aperture's centre pixel), scaled to the same expectation as the aperture's sum. A faint
+  // beacon is background-limited, and the corner pixels carry ~2 % of its light each but a full
+  // pixel's noise: weighted, its level's SNR is 1.7-1.8x the plain sum's (docs/detection.md
+  // "PSF-weighted levels"). The noise of sum w_i (v_i - b), b the ring's mean of n pixels, is
+  // sum w^2 + (sum w)^2 / n pixels' variance; with w = 1 the aperture's 9 + 81 / n.
+  double noise_pixels = 9.0 + 81.0 / ring_n;
+  if (weighted && level > -1e29f) {
+    // Where in the centre pixel the spot is, and how well that is known: the lit position's
+    // prediction when it is known to a third of a pixel and falls on that pixel, else the
+    // pixel's centre, a spot anywhere on it (0.29 px). The weights are the PSF widened by that
+    // uncertainty: weights half a pixel off the spot's side of the pixel keep 0.85-1.2x the
+    // plain sum's SNR, a pixel off 0.46x; centred and widened, 1.15-1.77x (a spot in the
+    // pixel's corner ... centre).
+    double dx0 = 0, dy0 = 0, pos_sigma = kUnknownSubPixelSigmaPx;
+    if (t.lit.started() && t.lit.position_sigma() < 0.35) {
+      const double ex = pred_x - w.x - ax, ey = pred_y - w.y - ay;
+      if (std::abs(ex) <= 0.5 && std::abs(ey) <= 0.5) {
+        dx0 = ex;
+        dy0 = ey;
+        pos_sigma = t.lit.position_sigma();
+      }
+    }
+    const std::array<double, 3> gx = psf_shares(dx0, pos_sigma), gy = psf_shares(dy0, pos_sigma);
+    const double b = ring / static_cast<float>(ring_n);
+    double sum_w = 0, sum_w2 = 0, sum_wv = 0;
+    for (int dy = -1; dy <= 1; ++dy) {
+      const std::uint16_t* row = f.row(ay + dy);
+      for (int dx = -1; dx <= 1; ++dx) {
+        const double wt =
+            gx[static_cast<std::size_t>(dx + 1)] * gy[static_cast<std::size_t>(dy + 1)];
+        const double v = static_cast<double>(row[ax + dx]) -
+                         (temporal ? static_cast<double>(bg_at(ax + dx, ay + dy)) : 0.0);
+        sum_w += wt;
+        sum_w2 += wt * wt;
+        sum_wv += wt * (v - b);
+      }
+    }
+    const double scale = sum_w / sum_w2;
+    level = static_cast<float>(scale * sum_wv);
+    noise_pixels = scale * scale * (sum_w2 + sum_w * sum_w / ring_n);
+  }
   const float sigma = static_cast<float>(
-      std::sqrt((9.0 + 81.0 / ring_n) * bg_noise *
+      std::sqrt(noise_pixels * bg_noise *
                 (nm.dn_per_e * ring_bg + nm.read_noise_dn * nm.read_noise_dn + 1.0 / 12.0)));
   const std::int64_t t_ns = f.row_mid_exposure_ns(ay);
   if (t.count > 0 && t_ns <= t.history[(t.head - 1 + kHistory) % kHistory].t_ns) return;
@@ -555,8 +647,20 @@ void BeaconTracker::sample(Track& t, const source::FrameView& f) noexcept {
       innovation_y_[static_cast<std::size_t>(innovation_count_++)] =
           static_cast<float>(ly - pred_y);
     }
-    t.lit.update(lx, ly, centroid_sigma, t_ns, jitter_px());
-    t.lit_this_frame = true;
+    // An identified track's lit position takes the centroid only inside its innovation gate (as
+    // the fit below): a light beside a blocked beacon, in the aperture's search, must not pull
+    // the track onto itself.
+    const bool centroid_gated =
+        t.identified && shaking_frames_ == 0 && t.lit.started() &&
+        std::hypot(lx - pred_x, ly - pred_y) >
+            std::max(kFitGateMinPx,
+                     kFitGateSigmas * std::hypot(t.lit.predict_sigma(t_ns), centroid_sigma));
+    if (centroid_gated) {
+      ++stats_.fits_gated;
+    } else {
+      t.lit.update(lx, ly, centroid_sigma, t_ns, jitter_px());
+      t.lit_this_frame = true;
+    }
   }
   if (!on) {
     const int vx = t.cx - w.x, vy = t.cy - w.y;
@@ -685,13 +789,28 @@ void BeaconTracker::sample(Track& t, const source::FrameView& f) noexcept {
   // A fit to noise (the beacon has gone: occluded, or the view jumped) must not be reported.
   const bool significant =
       r && r->sigma_x_px < 1.0 && r->sigma_y_px < 1.0 &&
-      r->amplitude_dn > config_.min_fit_snr * r->sigma_amplitude_dn &&
+      r->amplitude_dn >
+          (code == CodeState::kOn ? kCodeOnFitSnr : config_.min_fit_snr) * r->sigma_amplitude_dn &&
       r->chi2_per_dof < kMaxFitChi2 &&
       r->amplitude_dn >
           (code == CodeState::kOn ? kCodeOnAmplitudeRatio : config_.min_amplitude_ratio) *
               t.amplitude;
   const double x = r ? t.cx - kHalf + r->x : 0, y = r ? t.cy - kHalf + r->y : 0;
-  if (!significant || std::abs(x - t.cx) > kHalf - 0.5 || std::abs(y - t.cy) > kHalf - 0.5) {
+  // And where the track expects its spot, within what the prediction and the fit allow (an
+  // innovation gate): an identified track moved off its beacon (glints, 3 x 10^5 frames: the
+  // image motion estimate read a 3 px shift twice on a still scene, and moved every track 6 px)
+  // must not report the next light in its patch as the beacon. (Not while the camera shakes:
+  // what the image motion estimate leaves of the shake is not Gaussian, and gated there the
+  // vibration scenario lost 0.015 of its frames.)
+  bool gated = false;
+  if (significant && prior.started() && shaking_frames_ == 0) {
+    const double s = std::hypot(prior.predict_sigma(t_ns), std::max(r->sigma_x_px, r->sigma_y_px));
+    gated = std::hypot(x - prior.predict_x(t_ns), y - prior.predict_y(t_ns)) >
+            std::max(kFitGateMinPx, kFitGateSigmas * s);
+    if (gated) ++stats_.fits_gated;
+  }
+  if (!significant || gated || std::abs(x - t.cx) > kHalf - 0.5 ||
+      std::abs(y - t.cy) > kHalf - 0.5) {
     ++stats_.fits_rejected;
     return;
   }

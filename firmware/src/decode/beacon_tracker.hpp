@@ -95,6 +95,9 @@ struct TrackerConfig {
   detect::NoiseModel noise;  // for the centroid's weights
   detect::SpotFitConfig fit;
   double background_alpha = 0.25;  // off-state background patch: exponential mean
+  // Each sample's level weighs the aperture's pixels by the PSF (fit.psf_sigma_px) rather than
+  // summing them: 1.7-1.8x the SNR on a background-limited spot (docs/detection.md).
+  bool psf_weighted_level = true;
 };
 
 // One identified beacon in one frame.
@@ -135,10 +138,11 @@ struct TrackerStats {
   int dropped_duplicate = 0;
   int dropped_unmodulated = 0;  // tracks that never blinked like a beacon (glints)
   int births = 0;
-  int on_samples = 0;       // identified tracks' samples classified on
-  int unclassified = 0;     // identified tracks' samples between the on and off levels
-  int fits_rejected = 0;    // on samples whose fit failed or was not significant
-  int no_background = 0;    // on samples before an off sample filled the background
+  int on_samples = 0;     // identified tracks' samples classified on
+  int unclassified = 0;   // identified tracks' samples between the on and off levels
+  int fits_rejected = 0;  // on samples whose fit failed or was not significant
+  int no_background = 0;  // on samples before an off sample filled the background
+  int fits_gated = 0;  // identified tracks' fits / centroids beyond their innovation gate (unused)
   int ring_clipped = 0;     // samples with ring pixels left out (a glint, a bright spot's wings)
   int pair_fits = 0;        // fits of the spot together with a light beside it
   int history_decodes = 0;  // decode attempts on the detector's history (young tracks)
@@ -227,12 +231,19 @@ class BeaconTracker {
   enum class CodeState { kUnknown, kOn, kOff };
   CodeState code_state(const Track& t, std::int64_t t_ns, std::int64_t exposure_ns) const noexcept;
   // A sample's state (false: neither clearly; *glint: far above the usual on level).
+  // The PSF's shares of a spot d px from a pixel's centre in it and its two neighbours (1D), the
+  // PSF widened by the spot's position uncertainty.
+  std::array<double, 3> psf_shares(double d, double position_sigma_px) const noexcept;
   bool classify(const Track& t, float level, float sigma, CodeState code, bool* on,
                 bool* glint) noexcept;
 
   codebook::FrameDecoder frames_;
   TrackerConfig config_;
   double frame_ns_;
+  // The PSF-weighted level's weights for a spot on a pixel's centre (1D), their 2D sum / sum of
+  // squares and sum (BeaconTracker's constructor).
+  std::array<float, 3> centre_w_{1, 1, 1};
+  float centre_scale_ = 1, centre_sum_ = 9;
   std::vector<Track> tracks_;
   std::uint32_t next_serial_ = 1;
   std::vector<codebook::FrameSample> scratch_;

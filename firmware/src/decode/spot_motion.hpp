@@ -67,6 +67,14 @@ class SpotMotion {
   // Where the spot is expected at t_ns (extrapolated from the last measurement).
   double predict_x(std::int64_t t_ns) const { return x_ + vx_ * seconds(t_ns); }
   double predict_y(std::int64_t t_ns) const { return y_ + vy_ * seconds(t_ns); }
+  // And the standard deviation of that prediction (each axis; jitter_px as in update).
+  double predict_sigma(std::int64_t t_ns, double jitter_px = 0) const {
+    const double dt = seconds(t_ns);
+    const double q =
+        jitter_px > 0 ? config_.accel_psd * config_.shaking_accel_scale : config_.accel_psd;
+    return std::sqrt(p00_ + 2 * dt * p01_ + dt * dt * p11_ + q * dt * dt * dt / 3 +
+                     jitter_px * jitter_px);
+  }
 
   // A position measurement at t_ns with standard deviation sigma_px (each axis). jitter_px: the
   // image moved by this much at random since the last measurement (a shaking camera's residual

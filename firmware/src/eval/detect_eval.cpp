@@ -120,6 +120,7 @@ nlohmann::json to_json(const DetectEvalResult& r) {
                   {"fits_rejected", r.fits_rejected},
                   {"no_background", r.no_background},
                   {"ring_clipped", r.ring_clipped},
+                  {"fits_gated", r.fits_gated},
                   {"pair_fits", r.pair_fits},
                   {"births", r.births},
                   {"history_decodes", r.history_decodes}};
@@ -151,6 +152,7 @@ DetectEvalResult run_detect_eval(const DetectEvalConfig& config) {
   tc.timing.frames_per_chip = scenario.beacons.frames_per_chip;
   tc.noise = dc.noise;
   tc.fit.psf_sigma_px = scenario.optics.psf_sigma_px;
+  tc.psf_weighted_level = config.psf_weighted_level;
 
   sim::SyntheticCamera camera(scenario);
   const source::SensorInfo& info = camera.sensor();
@@ -244,6 +246,7 @@ DetectEvalResult run_detect_eval(const DetectEvalConfig& config) {
     r.fits_rejected += ts.fits_rejected;
     r.no_background += ts.no_background;
     r.ring_clipped += ts.ring_clipped;
+    r.fits_gated += ts.fits_gated;
     r.pair_fits += ts.pair_fits;
     r.births += ts.births;
     r.history_decodes += ts.history_decodes;

@@ -29,6 +29,7 @@ struct DetectEvalConfig {
   bool window_control = false;           // let the window controller move the readout window
   bool reject_one_frame_events = false;  // detect::DifferencerConfig's glint option
   bool motion_compensation = true;       // detect::MotionConfig::enabled
+  bool psf_weighted_level = true;        // decode::TrackerConfig's (false: the 3x3 sum)
   double min_sbr = 0.3;                  // beacons below this per-pixel SBR are not scored
   double match_px = 2.0;                 // an observation this close to the truth is that beacon
   int verbose_every = 0;                 // > 0: a trace of every Nth frame on stderr
@@ -81,6 +82,7 @@ struct DetectEvalResult {
   // Why identified tracks' frames gave no observation (sums of decode::TrackerStats).
   std::int64_t on_samples = 0, unclassified = 0, fits_rejected = 0, no_background = 0;
   std::int64_t ring_clipped = 0, pair_fits = 0;  // lights the photometry and the fit worked round
+  std::int64_t fits_gated = 0;  // identified tracks' fits too far from their prediction
   std::int64_t births = 0, history_decodes = 0;  // tracks born; young tracks' history decodes
   std::vector<double> acquisition_s;             // per acquired beacon
   std::vector<EpisodeResult> episodes;

@@ -596,6 +596,44 @@ TEST(BeaconTracker, AnIdentifiedBeaconKeepsItsTrackThroughAShortDarkness) {
   }
 }
 
+// While an identified beacon is blocked, a light blinking its code in phase (its reflection in a
+// puddle or a cab window) shows 2.4 px from where its track predicts it, inside the track's
+// search. Its fits and aperture centroids lie beyond the track's innovation gate: they neither
+// move the track nor are reported as the beacon. After 4 lit frames without a fit a detector
+// region re-seeds the track (how a track follows a real jump), and the blocked beacon's region
+// is gone, so the light is then taken: from one camera an in-phase reflection is the beacon, for
+// the resection's residual test to reject. Measured: first reported on its 4th lit frame; on its
+// 1st without the gates. (The gates' field case: glints, 3 x 10^5 frames, a false 3 px image
+// shift moved a track 6 px off its beacon, and it reported two fits on a glint; gated, none.)
+TEST(BeaconTracker, ALightBesideABlockedBeaconIsNotReportedAtOnce) {
+  test::SceneConfig c;
+  c.width = 64;
+  c.height = 48;
+  c.seed = 97;
+  test::BlinkScene scene(c, book());
+  scene.spots.push_back(
+      {.id = 55, .x = 30.4, .y = 20.6, .signal_e = 5000, .hidden_from_s = 3.0, .hidden_to_s = 3.3});
+  scene.spots.push_back(
+      {.id = 55, .x = 32.6, .y = 21.6, .signal_e = 5000, .shown_from_s = 3.0, .shown_to_s = 3.3});
+  Pipeline p(c);
+  int lit_frames = 0, first_reported = -1, gated = 0;
+  for (int i = 0; i < 1000; ++i) {
+    const auto k = static_cast<std::uint64_t>(i);
+    const auto obs = p.step(scene.render(k));
+    const double t = scene.t_mid(k);
+    gated += p.tracker.stats().fits_gated;
+    if (t < 3.0 || t >= 3.3) continue;
+    if (scene.truth_on()[1] >= 0.999) ++lit_frames;
+    for (const Observation& o : obs)
+      if (std::hypot(o.x - 32.6, o.y - 21.6) < 1.0 && first_reported < 0)
+        first_reported = lit_frames;
+  }
+  std::printf("the light first reported on its lit frame %d; %d fits gated\n", first_reported,
+              gated);
+  EXPECT_GT(gated, 0);
+  EXPECT_TRUE(first_reported < 0 || first_reported >= 3) << "seed 97";
+}
+
 // A faint beacon's modulation takes the detector's running mean over its threshold tens of
 // frames after the beacon came into view; decoded from the detector's history of those frames it
 // is identified once it has been in view for a code period (70 frames), not once its track has

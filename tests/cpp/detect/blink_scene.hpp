@@ -32,6 +32,7 @@ struct Spot {
   std::uint32_t switch_id = 0;
   double scintillation_sigma = 0;  // > 0: a log-normal gain (mean 1) per frame, this sigma of ln
   double hidden_from_s = -1, hidden_to_s = -1;  // dark over [from, to) (camera clock, s)
+  double shown_from_s = -1, shown_to_s = -1;    // to >= 0: dark outside [from, to)
 };
 
 struct Flicker {
@@ -158,6 +159,7 @@ class BlinkScene {
         f = on_fraction(switched ? sp.switch_id : sp.id, tb, tb + c_.exposure_s);
       }
       if (t_mid >= sp.hidden_from_s && t_mid < sp.hidden_to_s) f = 0;
+      if (sp.shown_to_s >= 0 && (t_mid < sp.shown_from_s || t_mid >= sp.shown_to_s)) f = 0;
       truth_on_[s] = f;
       if (sp.scintillation_sigma > 0) {
         std::normal_distribution<double> g(-0.5 * sp.scintillation_sigma * sp.scintillation_sigma,

@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cstdint>
 #include <string>
 
@@ -57,7 +59,8 @@ TEST(DetectEval, LowSunKeepsTheFramesThePhotonsShow) {
   const DetectEvalResult r = run("low_sun_behind_beacons");
   expect_clean(r);
   EXPECT_GE(rate(r.visible_detected, r.visible_frames), 0.98);
-  EXPECT_GE(rate(r.detected, r.beacon_frames), 0.95);
+  // Measured 0.993 (0.971 before PSF-weighted levels and a fit's floor of SNR 4 in lit frames).
+  EXPECT_GE(rate(r.detected, r.beacon_frames), 0.985);
 }
 
 // The default pass (beacons at 65-370 m, the farthest at S/B 0.5-0.6 and scintillating): every
@@ -74,7 +77,10 @@ TEST(DetectEval, TheDefaultPassIdentifiesEveryBeaconWithinHalfASecond) {
   EXPECT_EQ(r.beacons_scored, 8);
   ASSERT_EQ(r.acquisition_s.size(), static_cast<std::size_t>(r.beacons_scored));
   EXPECT_LE(r.acquisition_s[r.acquisition_s.size() / 2 - 1], 0.25);  // sorted: the lower median
-  EXPECT_GE(rate(r.visible_detected, r.visible_frames), 0.985);      // measured 0.991
+  EXPECT_GE(rate(r.visible_detected, r.visible_frames), 0.985);      // measured 1.000 (0.993)
+  // Of all its beacon-frames, the fades too: measured 0.957 (0.927 with the 3x3 sum and the
+  // fit's floor at SNR 5 in lit frames).
+  EXPECT_GE(rate(r.detected, r.beacon_frames), 0.95);
 }
 
 // Other draws of the default pass (its beacons' clocks, scintillation, noise): at 800 us a chip
@@ -101,6 +107,73 @@ TEST(DetectEval, OtherDrawsOfTheDefaultPassIdentifyNearlyEveryBeacon) {
   }
   EXPECT_EQ(scored, 56);
   EXPECT_GE(within, 54);  // measured 55 (54 before a young track's patch followed its spot)
+}
+
+// The far beacons of the default pass and the low sun are background-limited: an identified
+// track's level weighted by the PSF (its corner pixels hold ~2 % of the light each but a full
+// pixel's noise) has 1.7-1.8x the SNR of the 3x3 sum, and keeps frames a scintillation fade took
+// below the sum's reach. Every draw keeps more of its beacon-frames, with no ID lost or wrong.
+TEST(DetectEval, PsfWeightedLevelsKeepMoreOfTheFarBeaconsFrames) {
+  for (const char* name : {"default", "low_sun_behind_beacons"}) {
+    SCOPED_TRACE(name);
+    DetectEvalConfig c;
+    c.scenario_path = std::string(LPS_SOURCE_DIR) + "/tests/scenarios/" + name + ".yaml";
+    std::int64_t frames = 0, weighted = 0, summed = 0;
+    for (std::uint64_t seed = 1; seed <= 4; ++seed) {
+      SCOPED_TRACE(seed);
+      c.seed = seed;
+      c.psf_weighted_level = true;
+      const DetectEvalResult w = run_detect_eval(c);
+      c.psf_weighted_level = false;
+      const DetectEvalResult s = run_detect_eval(c);
+      EXPECT_EQ(w.wrong_ids, 0);
+      EXPECT_EQ(w.ghost_ids, 0);
+      EXPECT_EQ(w.mislocated, 0);
+      EXPECT_GE(w.beacons_within_half_s, s.beacons_within_half_s);
+      EXPECT_GT(rate(w.detected, w.beacon_frames), rate(s.detected, s.beacon_frames));
+      frames += w.beacon_frames;
+      weighted += w.detected;
+      summed += s.detected * w.beacon_frames / std::max<std::int64_t>(s.beacon_frames, 1);
+    }
+    // Measured: default 0.9239 -> 0.9348, low sun 0.9733 -> 0.9800 (seeds 1-4).
+    EXPECT_GE(rate(weighted - summed, frames), 0.005);
+  }
+}
+
+// Things pass between the camera and six beacons of the default pass after their IDs
+// (tests/scenarios/occlusion.yaml). While a beacon's light is blocked nothing of it may be
+// reported: the tracker's coast (an identified track lives 42 frames without a fit) predicts
+// its spot in frames its code lights, and the fit there has a floor of SNR 4 (over seeds 1-8:
+// 0 observations of blocked beacons in 2,397 blocked beacon-frames; 3 at a floor of 3.5, 6 at
+// 3). Back in view (a new episode), a beacon blocked for less than the coast still has its ID
+// (beacon 2, 0.1 s: its first frame back, measured 0-0.02 s); one blocked longer is identified
+// again (beacon 5, 0.3 s: measured 0.18-0.26 s).
+TEST(DetectEval, AnOccludedBeaconIsNotReported) {
+  DetectEvalConfig c;
+  c.scenario_path = std::string(LPS_SOURCE_DIR) + "/tests/scenarios/occlusion.yaml";
+  std::int64_t blocked = 0;
+  for (std::uint64_t seed = 1; seed <= 8; ++seed) {
+    SCOPED_TRACE(seed);
+    c.seed = seed;
+    const DetectEvalResult r = run_detect_eval(c);
+    EXPECT_EQ(r.occluded_observations, 0);
+    EXPECT_EQ(r.wrong_ids, 0);
+    EXPECT_EQ(r.ghost_ids, 0);
+    EXPECT_EQ(r.mislocated, 0);
+    blocked += r.occluded_frames;
+    std::array<int, 2> episodes{};  // beacons 2 and 5: before the block, then after it
+    for (const EpisodeResult& e : r.episodes) {
+      if (e.id != 2 && e.id != 5) continue;
+      SCOPED_TRACE(e.id);
+      ASSERT_TRUE(e.acquisition_s);
+      if (++episodes[e.id == 2 ? 0 : 1] == 2) {
+        EXPECT_LE(*e.acquisition_s, e.id == 2 ? 0.05 : 0.4);
+      }
+    }
+    EXPECT_EQ(episodes[0], 2);
+    EXPECT_EQ(episodes[1], 2);
+  }
+  EXPECT_GE(blocked, 2300);  // 8 x ~300 (a beacon out of view is not blocked)
 }
 
 // The episode of beacon `id` in the scenario's draw `seed`.
