@@ -138,11 +138,11 @@ struct TrackerStats {
   int dropped_duplicate = 0;
   int dropped_unmodulated = 0;  // tracks that never blinked like a beacon (glints)
   int births = 0;
-  int on_samples = 0;     // identified tracks' samples classified on
-  int unclassified = 0;   // identified tracks' samples between the on and off levels
-  int fits_rejected = 0;  // on samples whose fit failed or was not significant
-  int no_background = 0;  // on samples before an off sample filled the background
-  int fits_gated = 0;  // identified tracks' fits / centroids beyond their innovation gate (unused)
+  int on_samples = 0;       // identified tracks' samples classified on
+  int unclassified = 0;     // identified tracks' samples between the on and off levels
+  int fits_rejected = 0;    // on samples whose fit failed or was not significant
+  int no_background = 0;    // on samples before an off sample filled the background
+  int fits_gated = 0;       // identified tracks' fits or centroids outside their gate: not taken
   int ring_clipped = 0;     // samples with ring pixels left out (a glint, a bright spot's wings)
   int pair_fits = 0;        // fits of the spot together with a light beside it
   int history_decodes = 0;  // decode attempts on the detector's history (young tracks)
