@@ -798,7 +798,7 @@ void BeaconTracker::sample(Track& t, const source::FrameView& f) noexcept {
   const double x = r ? t.cx - kHalf + r->x : 0, y = r ? t.cy - kHalf + r->y : 0;
   // And where the track expects its spot, within what the prediction and the fit allow (an
   // innovation gate): an identified track moved off its beacon (glints, 3 x 10^5 frames: the
-  // image motion estimate read a 3 px shift twice on a still scene, and moved every track 6 px)
+  // image motion estimate read a 3 px shift twice on a slow scene, and moved every track 6 px)
   // must not report the next light in its patch as the beacon. (Not while the camera shakes:
   // what the image motion estimate leaves of the shake is not Gaussian, and gated there the
   // vibration scenario lost 0.015 of its frames.)

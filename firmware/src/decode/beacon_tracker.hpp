@@ -95,8 +95,8 @@ struct TrackerConfig {
   detect::NoiseModel noise;  // for the centroid's weights
   detect::SpotFitConfig fit;
   double background_alpha = 0.25;  // off-state background patch: exponential mean
-  // Each sample's level weighs the aperture's pixels by the PSF (fit.psf_sigma_px) rather than
-  // summing them: 1.7-1.8x the SNR on a background-limited spot (docs/detection.md).
+  // An identified track's level weighs the aperture's pixels by the PSF (fit.psf_sigma_px) rather
+  // than summing them: 1.7-1.8x the SNR on a background-limited spot (docs/detection.md).
   bool psf_weighted_level = true;
 };
 
@@ -230,10 +230,10 @@ class BeaconTracker {
   bool off_level(const codebook::FrameSample* samples, int n, float* off, float* upper) noexcept;
   enum class CodeState { kUnknown, kOn, kOff };
   CodeState code_state(const Track& t, std::int64_t t_ns, std::int64_t exposure_ns) const noexcept;
-  // A sample's state (false: neither clearly; *glint: far above the usual on level).
   // The PSF's shares of a spot d px from a pixel's centre in it and its two neighbours (1D), the
   // PSF widened by the spot's position uncertainty.
   std::array<double, 3> psf_shares(double d, double position_sigma_px) const noexcept;
+  // A sample's state (false: neither clearly; *glint: far above the usual on level).
   bool classify(const Track& t, float level, float sigma, CodeState code, bool* on,
                 bool* glint) noexcept;
 

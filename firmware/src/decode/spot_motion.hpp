@@ -70,10 +70,7 @@ class SpotMotion {
   // And the standard deviation of that prediction (each axis; jitter_px as in update).
   double predict_sigma(std::int64_t t_ns, double jitter_px = 0) const {
     const double dt = seconds(t_ns);
-    const double q =
-        jitter_px > 0 ? config_.accel_psd * config_.shaking_accel_scale : config_.accel_psd;
-    return std::sqrt(p00_ + 2 * dt * p01_ + dt * dt * p11_ + q * dt * dt * dt / 3 +
-                     jitter_px * jitter_px);
+    return std::sqrt(predicted_p00(dt, accel(jitter_px), jitter_px));
   }
 
   // A position measurement at t_ns with standard deviation sigma_px (each axis). jitter_px: the
@@ -88,10 +85,8 @@ class SpotMotion {
     // Predict.
     x_ += vx_ * dt;
     y_ += vy_ * dt;
-    const double q =
-        jitter_px > 0 ? config_.accel_psd * config_.shaking_accel_scale : config_.accel_psd;
-    const double p00 =
-        p00_ + 2 * dt * p01_ + dt * dt * p11_ + q * dt * dt * dt / 3 + jitter_px * jitter_px;
+    const double q = accel(jitter_px);
+    const double p00 = predicted_p00(dt, q, jitter_px);
     const double p01 = p01_ + dt * p11_ + q * dt * dt / 2;
     const double p11 = p11_ + q * dt;
     // Update.
@@ -116,6 +111,14 @@ class SpotMotion {
   }
 
  private:
+  // The process noise's spectral density (smaller while the camera shakes: jitter_px > 0).
+  double accel(double jitter_px) const {
+    return jitter_px > 0 ? config_.accel_psd * config_.shaking_accel_scale : config_.accel_psd;
+  }
+  // The position variance carried dt seconds past the last measurement.
+  double predicted_p00(double dt, double q, double jitter_px) const {
+    return p00_ + 2 * dt * p01_ + dt * dt * p11_ + q * dt * dt * dt / 3 + jitter_px * jitter_px;
+  }
   double seconds(std::int64_t t_ns) const {
     return std::max(0.0, 1e-9 * static_cast<double>(t_ns - t_ns_));
   }

@@ -82,7 +82,7 @@ struct DetectEvalResult {
   // Why identified tracks' frames gave no observation (sums of decode::TrackerStats).
   std::int64_t on_samples = 0, unclassified = 0, fits_rejected = 0, no_background = 0;
   std::int64_t ring_clipped = 0, pair_fits = 0;  // lights the photometry and the fit worked round
-  std::int64_t fits_gated = 0;  // identified tracks' fits too far from their prediction
+  std::int64_t fits_gated = 0;  // identified tracks' fits or centroids outside their gate
   std::int64_t births = 0, history_decodes = 0;  // tracks born; young tracks' history decodes
   std::vector<double> acquisition_s;             // per acquired beacon
   std::vector<EpisodeResult> episodes;

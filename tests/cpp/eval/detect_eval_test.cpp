@@ -135,7 +135,7 @@ TEST(DetectEval, PsfWeightedLevelsKeepMoreOfTheFarBeaconsFrames) {
       weighted += w.detected;
       summed += s.detected * w.beacon_frames / std::max<std::int64_t>(s.beacon_frames, 1);
     }
-    // Measured: default 0.9239 -> 0.9348, low sun 0.9733 -> 0.9800 (seeds 1-4).
+    // Measured: default 0.9361 -> 0.9552, low sun 0.9757 -> 0.9867 (seeds 1-4).
     EXPECT_GE(rate(weighted - summed, frames), 0.005);
   }
 }
@@ -143,11 +143,11 @@ TEST(DetectEval, PsfWeightedLevelsKeepMoreOfTheFarBeaconsFrames) {
 // Things pass between the camera and six beacons of the default pass after their IDs
 // (tests/scenarios/occlusion.yaml). While a beacon's light is blocked nothing of it may be
 // reported: the tracker's coast (an identified track lives 42 frames without a fit) predicts
-// its spot in frames its code lights, and the fit there has a floor of SNR 4 (over seeds 1-8:
-// 0 observations of blocked beacons in 2,397 blocked beacon-frames; 3 at a floor of 3.5, 6 at
-// 3). Back in view (a new episode), a beacon blocked for less than the coast still has its ID
-// (beacon 2, 0.1 s: its first frame back, measured 0-0.02 s); one blocked longer is identified
-// again (beacon 5, 0.3 s: measured 0.18-0.26 s).
+// its spot in frames its code lights, and the fit there has a floor of SNR 4 (over seeds 1-8,
+// before the innovation gates: 0 observations of blocked beacons in 2,397 blocked beacon-frames;
+// 3 at a floor of 3.5, 6 at 3). Back in view (a new episode), a beacon blocked for less than the
+// coast still has its ID (beacon 2, 0.1 s: its first frame back, measured 0-0.02 s); one blocked
+// longer is identified again (beacon 5, 0.3 s: measured 0.18-0.26 s).
 TEST(DetectEval, AnOccludedBeaconIsNotReported) {
   DetectEvalConfig c;
   c.scenario_path = std::string(LPS_SOURCE_DIR) + "/tests/scenarios/occlusion.yaml";

@@ -148,7 +148,7 @@ TEST(Truth, AnOccludedBeaconIsNotDrawn) {
   s.beacons.beacons[0].occluded_s = {{0.2, 0.6}};
   SyntheticCamera cam(s);
   cam.start();
-  // Per part (before / during / after the block): lit minus dark frames' mean sum, in e.
+  // Per part (unblocked, blocked): lit and dark frames' pixel sums, for their means' difference.
   std::array<std::vector<double>, 2> lit, dark;
   std::array<int, 2> nl{}, nd{};
   for (auto& v : lit) v.assign(64 * 64, 0.0);
