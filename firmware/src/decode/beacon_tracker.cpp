@@ -1200,8 +1200,42 @@ std::span<const Observation> BeaconTracker::update(const source::FrameView& f,
     states_[state_count_++] = {t.serial, t.identified, t.id,         t.x,       t.y,        t.age,
                                t.missed, t.confidence, t.chip0_t_ns, t.decodes, t.amplitude};
   }
+  drop_duplicates();
   common_motion();
   return {observations_.data(), observation_count_};
+}
+
+void BeaconTracker::drop_duplicates() noexcept {
+  // The check at an ID (accept) holds only then: a track moved off its spot (a false image shift)
+  // that another track's ID found alone, and that later came back onto it, reports the beacon
+  // beside the other (glints, 3 x 10^5 frames: beacon 5 by two tracks for 42,870 frames), and
+  // lpsd would weigh one beacon's bearing twice in an epoch. The track fitted more recently stays
+  // (then the older: its serial is what lpsd has been seeing).
+  for (Track& a : tracks_) {
+    if (!a.active || !a.identified) continue;
+    for (Track& b : tracks_) {
+      if (&a == &b || !b.active || !b.identified || b.id != a.id) continue;
+      if (std::hypot(a.x - b.x, a.y - b.y) >= 3 * config_.gate_px) continue;
+      const bool drop_a = a.frames_since_fit != b.frames_since_fit
+                              ? a.frames_since_fit > b.frames_since_fit
+                              : a.serial > b.serial;
+      Track& gone = drop_a ? a : b;
+      gone.active = false;
+      ++stats_.dropped_duplicate;
+      --stats_.tracks;
+      --stats_.identified;
+      auto obs_end =
+          std::remove_if(observations_.begin(),
+                         observations_.begin() + static_cast<std::ptrdiff_t>(observation_count_),
+                         [&](const Observation& o) { return o.track == gone.serial; });
+      observation_count_ = static_cast<std::size_t>(obs_end - observations_.begin());
+      auto state_end = std::remove_if(
+          states_.begin(), states_.begin() + static_cast<std::ptrdiff_t>(state_count_),
+          [&](const TrackState& st) { return st.serial == gone.serial; });
+      state_count_ = static_cast<std::size_t>(state_end - states_.begin());
+      if (drop_a) break;
+    }
+  }
 }
 
 }  // namespace lps::decode

@@ -132,10 +132,10 @@ struct TrackState {
 struct TrackerStats {
   int tracks = 0;
   int identified = 0;
-  int decodes = 0;            // decode attempts this frame
-  int accepted = 0;           // of which accepted
-  int dropped_id_change = 0;  // tracks dropped because a re-decode disagreed (this frame)
-  int dropped_duplicate = 0;
+  int decodes = 0;              // decode attempts this frame
+  int accepted = 0;             // of which accepted
+  int dropped_id_change = 0;    // tracks dropped because a re-decode disagreed (this frame)
+  int dropped_duplicate = 0;    // second tracks of an identified beacon (at their ID, or later)
   int dropped_unmodulated = 0;  // tracks that never blinked like a beacon (glints)
   int births = 0;
   int on_samples = 0;       // identified tracks' samples classified on
@@ -225,6 +225,9 @@ class BeaconTracker {
                                                    int periods, std::int64_t exposure_ns) noexcept;
   void accept(Track& t, const codebook::WindowMatch& m) noexcept;
   void common_motion() noexcept;
+  // Two identified tracks of one ID that have come together: the one fitted longer ago goes, with
+  // its observation and state of this frame.
+  void drop_duplicates() noexcept;
   double jitter_px() const noexcept;
   bool off_level(const Track& t, int n, float* off, float* upper) noexcept;
   bool off_level(const codebook::FrameSample* samples, int n, float* off, float* upper) noexcept;

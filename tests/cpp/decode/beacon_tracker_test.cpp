@@ -31,9 +31,9 @@ const codebook::ChipDecoder& chips() {
 
 // Detector + tracker configured for a scene.
 struct Pipeline {
-  explicit Pipeline(const test::SceneConfig& c)
-      : det(c.width, c.height, c.bit_depth, differencer_config(c)),
-        tracker(chips(), tracker_config(c)) {}
+  explicit Pipeline(const test::SceneConfig& c) : Pipeline(c, tracker_config(c)) {}
+  Pipeline(const test::SceneConfig& c, const TrackerConfig& t)
+      : det(c.width, c.height, c.bit_depth, differencer_config(c)), tracker(chips(), t) {}
 
   static detect::DifferencerConfig differencer_config(const test::SceneConfig& c) {
     detect::DifferencerConfig d;
@@ -594,6 +594,73 @@ TEST(BeaconTracker, AnIdentifiedBeaconKeepsItsTrackThroughAShortDarkness) {
       EXPECT_LE(first_after, 60) << "seed 97";
     }
   }
+}
+
+// One beacon, two identified tracks: the beacon's spot jumps 25 px away (the view jumped, the
+// image motion estimate missed it), a second track is born there and identified, and then the
+// spot drifts back onto the first track, which was coasting where the spot had been (kept alive
+// here beyond the default 42 frames; in the glints scenario a false image shift moved a track off
+// its spot and back). Come together, the two would both report the beacon, and lpsd would weigh
+// its bearing twice in an epoch: one of them goes, and the beacon is still reported.
+TEST(BeaconTracker, TwoTracksOfOneBeaconThatComeTogetherReportItOnce) {
+  test::SceneConfig c;
+  c.width = 64;
+  c.height = 48;
+  c.seed = 31;
+  test::BlinkScene scene(c, book());
+  const double jump_s = 2.5, drift_s = 3.3, back_s = 4.3;  // camera time (frame 0 at 1 s)
+  scene.spots.push_back({.id = 55,
+                         .x = 20.4,
+                         .y = 20.6,
+                         .signal_e = 5000,
+                         .hidden_from_s = jump_s,
+                         .hidden_to_s = back_s});
+  scene.spots.push_back({.id = 55,
+                         .x = 45.4,
+                         .y = 20.6,
+                         .signal_e = 5000,
+                         .shown_from_s = jump_s,
+                         .shown_to_s = drift_s});
+  // From (45.4, 20.6) at drift_s to (20.4, 20.6) at back_s.
+  scene.spots.push_back({.id = 55,
+                         .x = 45.4 + 25.0 * (drift_s - 1.0),
+                         .y = 20.6,
+                         .vx = -25.0,
+                         .signal_e = 5000,
+                         .shown_from_s = drift_s,
+                         .shown_to_s = back_s});
+  TrackerConfig tc = Pipeline::tracker_config(c);
+  tc.max_missed_frames_identified = 1000;
+  Pipeline p(c, tc);
+  int twice = 0, lit_after = 0, seen_after = 0, dropped = 0;
+  std::set<std::uint32_t> identified_before_drift;
+  for (int i = 0; i < 1650; ++i) {
+    const auto k = static_cast<std::uint64_t>(i);
+    const auto obs = p.step(scene.render(k));
+    const double t = scene.t_mid(k);
+    dropped += p.tracker.stats().dropped_duplicate;
+    int n55 = 0;
+    for (const Observation& o : obs) {
+      ASSERT_EQ(o.id, 55u) << "seed 31";
+      ++n55;
+    }
+    twice += n55 > 1;
+    if (t > drift_s && t < drift_s + 0.01)
+      for (const TrackState& st : p.tracker.tracks())
+        if (st.identified) identified_before_drift.insert(st.serial);
+    if (t >= back_s + 0.2 && scene.truth_on()[0] >= 0.999) {
+      ++lit_after;
+      seen_after += n55 > 0;
+    }
+  }
+  std::printf(
+      "identified tracks before the drift %zu; dropped %d; frames reported twice %d; "
+      "after, %d of %d lit frames reported\n",
+      identified_before_drift.size(), dropped, twice, seen_after, lit_after);
+  ASSERT_EQ(identified_before_drift.size(), 2u) << "the staging: two tracks of beacon 55";
+  EXPECT_EQ(twice, 0);
+  EXPECT_GE(dropped, 1);
+  EXPECT_GE(seen_after, lit_after * 95 / 100);
 }
 
 // While an identified beacon is blocked, a light blinking its code in phase (its reflection in a
