@@ -47,6 +47,7 @@ def eval_detect(build: Path, scenario: str, args: list[str]) -> dict:
 def pool(runs: list[dict]) -> dict:
     """Counts summed over runs and their beacon episodes; ratios of the sums."""
     frames = beacon_frames = detected = visible = visible_detected = 0
+    ideal = 0.0  # the beacon-frames an ideal detector would see, expected
     decodes = wrong = ghost = mislocated = 0
     blocked_frames = blocked_observations = 0
     scored = within = 0
@@ -69,6 +70,7 @@ def pool(runs: list[dict]) -> dict:
             v = round(e.get("visible_fraction", 0) * n)
             visible += v
             visible_detected += round(e.get("detect_rate_visible", 0) * v)
+            ideal += e.get("ideal_detect_rate", 0) * n
             if e["acq_s"] is not None:
                 acquisitions.append(e["acq_s"])
                 within += e["acq_s"] <= ACQUIRE_WITHIN_S
@@ -89,6 +91,7 @@ def pool(runs: list[dict]) -> dict:
         "occluded_observations": blocked_observations,
         "detect_rate": detected / beacon_frames if beacon_frames else None,
         "detect_rate_visible": visible_detected / visible if visible else None,
+        "ideal_detect_rate": ideal / beacon_frames if beacon_frames else None,
         "detect_rate_runs": [r.get("detect_rate") for r in runs],
         "correct_id_rate": within / scored if scored else None,
         "acq_median_s": statistics.median(acquisitions) if acquisitions else None,
@@ -115,7 +118,7 @@ def spread(values: list[float | None]) -> str:
 
 def print_table(rows: dict[str, dict]) -> None:
     print(
-        f"{'scenario':30} {'runs':>4} {'detect':>6} {'(draws)':>11} {'visible':>7} "
+        f"{'scenario':30} {'runs':>4} {'detect':>6} {'(draws)':>11} {'ideal':>6} {'visible':>7} "
         f"{'IDs<0.5s':>9} {'acq med':>7} {'acq p95':>7} {'wrong+ghost/dec':>15} "
         f"{'mislocated':>10} {'rmse/CRLB min-med-max':>22}"
     )
@@ -126,7 +129,8 @@ def print_table(rows: dict[str, dict]) -> None:
         wg = f"{p['wrong_ids'] + p['ghost_ids']}/{p['decodes']}"
         print(
             f"{name:30} {p['runs']:>4} {fmt(p['detect_rate'], '.4f'):>6} "
-            f"{spread(p['detect_rate_runs']):>11} {fmt(p['detect_rate_visible'], '.4f'):>7} "
+            f"{spread(p['detect_rate_runs']):>11} {fmt(p['ideal_detect_rate'], '.4f'):>6} "
+            f"{fmt(p['detect_rate_visible'], '.4f'):>7} "
             f"{ids:>9} {fmt(p['acq_median_s'], '.3f'):>7} {fmt(p['acq_p95_s'], '.3f'):>7} "
             f"{wg:>15} {p['mislocated']:>10} {crlb:>22}"
         )
@@ -159,7 +163,8 @@ def targets(
         (
             "detection >= 0.99 of beacon-frames after acquisition",
             f"{d:.4f} of {field['beacon_frames']} (of the visible "
-            f"{field['detect_rate_visible']:.4f}); worst {wn} {wd:.4f}",
+            f"{field['detect_rate_visible']:.4f}); worst {wn} {wd:.4f}, where an ideal "
+            f"detector would see {rows[wn]['ideal_detect_rate']:.4f}",
             wd >= 0.99,
         )
     )

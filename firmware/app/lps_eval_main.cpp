@@ -328,8 +328,8 @@ int run_detect(const std::vector<std::string>& args) {
     config.seed = seed;
     const nlohmann::json j = lps::eval::to_json(lps::eval::run_detect_eval(config));
     for (const char* key : {"detect_rate", "detect_rate_visible", "visible_fraction",
-                            "correct_id_rate", "acq_median_s", "acq_p95_s", "centroid_rmse_px",
-                            "centroid_crlb_ratio", "wrong_ids_per_decode"})
+                            "ideal_detect_rate", "correct_id_rate", "acq_median_s", "acq_p95_s",
+                            "centroid_rmse_px", "centroid_crlb_ratio", "wrong_ids_per_decode"})
       if (j.contains(key) && j[key].is_number()) figures[key].push_back(j[key].get<double>());
     for (const char* key : {"wrong_ids", "ghost_ids", "mislocated", "occluded_observations"})
       if (j.contains(key) && j[key].is_number()) figures[key].push_back(j[key].get<double>());

@@ -18,8 +18,11 @@ bench = importlib.util.module_from_spec(spec)
 spec.loader.exec_module(bench)
 
 
-def episode(scored=True, acq=0.23, frames=100, detect=1.0, visible=1.0, visible_detect=1.0):
+def episode(
+    scored=True, acq=0.23, frames=100, detect=1.0, visible=1.0, visible_detect=1.0, ideal=1.0
+):
     return {
+        "ideal_detect_rate": ideal,
         "scored": scored,
         "acq_s": acq,
         "beacon_frames": frames,
@@ -48,7 +51,7 @@ def run(episodes, frames=300, decodes=10, wrong=0, ghost=0, ratio=1.1, blocked=(
 def test_pool_sums_scored_episodes_and_counts_late_ids_as_misses():
     runs = [
         run(
-            [episode(detect=0.9, visible=0.8, visible_detect=1.0), episode(acq=0.6)],
+            [episode(detect=0.9, visible=0.8, visible_detect=1.0, ideal=0.95), episode(acq=0.6)],
             ratio=1.3,
             blocked=(30, 1),
         ),
@@ -67,6 +70,7 @@ def test_pool_sums_scored_episodes_and_counts_late_ids_as_misses():
     assert p["beacon_frames"] == 200
     assert p["detect_rate"] == pytest.approx((90 + 100) / 200)
     assert p["detect_rate_visible"] == pytest.approx((80 + 100) / 180)
+    assert p["ideal_detect_rate"] == pytest.approx((95 + 100) / 200)  # weighed by beacon-frames
     assert p["acq_median_s"] == pytest.approx((0.23 + 0.6) / 2)
     assert p["wrong_ids_per_decode"] == pytest.approx(2 / 30)
     assert p["centroid_crlb_ratio"] == pytest.approx([0.9, 1.1, 1.3])
@@ -114,8 +118,6 @@ def test_script_pools_lps_eval_runs(lps_bin, tmp_path):
     targets = {t["target"]: t for t in result["targets"]}
     assert "median acquisition <= 0.25 s" in targets
     assert not any("ghost" in t for t in targets)  # no clutter runs asked for
-    assert (
-        "worst noon_filter_"
-        in targets["detection >= 0.99 of beacon-frames after acquisition"]["measured"]
-    )
+    measured = targets["detection >= 0.99 of beacon-frames after acquisition"]["measured"]
+    assert "worst noon_filter_" in measured and "an ideal detector would see" in measured
     assert out.stdout.count("\n") >= 6 and "== targets" in out.stdout

@@ -40,8 +40,25 @@ double spot_centroid_crlb_px(double signal_e, double psf_sigma_px, double backgr
   return std::sqrt(f.inverse()(0, 0));
 }
 
+double spot_detection_snr(double signal_e, double psf_sigma_px, double background_e,
+                          double read_noise_e, double frac_x, double frac_y) {
+  const double s = psf_sigma_px;
+  auto cdf = [s](double z) { return 0.5 * std::erfc(-z / (s * std::sqrt(2.0))); };
+  const int r = static_cast<int>(std::ceil(5 * s)) + 2;
+  double info = 0;  // Fisher information of the amplitude, per electron^2 of signal
+  for (int y = -r; y <= r; ++y) {
+    const double gy = cdf(y + 0.5 - frac_y) - cdf(y - 0.5 - frac_y);
+    for (int x = -r; x <= r; ++x) {
+      const double g = gy * (cdf(x + 0.5 - frac_x) - cdf(x - 0.5 - frac_x));
+      info += g * g / (signal_e * g + background_e + read_noise_e * read_noise_e);
+    }
+  }
+  return signal_e * std::sqrt(info);
+}
+
 namespace {
 constexpr double kVisibleSnr = 5.0;      // a beacon-frame the photons let a detector see
+constexpr double kIdealSnr = 4.0;        // DetectEvalResult::ideal_frames' threshold
 constexpr double kAcquireWithinS = 0.5;  // the correct-ID target
 
 double quantile(const std::vector<double>& sorted, double q) {
@@ -67,6 +84,8 @@ nlohmann::json to_json(const DetectEvalResult& r) {
   if (r.visible_frames > 0)
     j["detect_rate_visible"] =
         static_cast<double>(r.visible_detected) / static_cast<double>(r.visible_frames);
+  if (r.beacon_frames > 0)
+    j["ideal_detect_rate"] = r.ideal_frames / static_cast<double>(r.beacon_frames);
   j["beacons_scored"] = r.beacons_scored;
   j["beacons_acquired"] = r.beacons_acquired;
   j["beacons_below_sbr"] = r.beacons_below_sbr;
@@ -105,6 +124,7 @@ nlohmann::json to_json(const DetectEvalResult& r) {
       o["mean_snr"] = e.mean_snr;
       o["visible_fraction"] =
           static_cast<double>(e.visible_frames) / static_cast<double>(e.beacon_frames);
+      o["ideal_detect_rate"] = e.ideal_frames / static_cast<double>(e.beacon_frames);
     }
     if (e.visible_frames > 0)
       o["detect_rate_visible"] =
@@ -173,6 +193,7 @@ DetectEvalResult run_detect_eval(const DetectEvalConfig& config) {
     std::int64_t beacon_frames = 0, detected = 0;
     std::int64_t last_view_ns = -1;
     std::int64_t visible_frames = 0, visible_detected = 0;
+    double ideal_frames = 0;
     double sum_snr = 0;  // over its scored beacon-frames
   };
   struct PerBeacon {
@@ -357,6 +378,12 @@ DetectEvalResult run_detect_eval(const DetectEvalConfig& config) {
           ++epm.visible_detected;
         }
       }
+      const double mf_snr = spot_detection_snr(
+          s_e, scenario.optics.psf_sigma_px, bt.background_e, sensor.read_noise_e,
+          bt.pixel.x() - std::round(bt.pixel.x()), bt.pixel.y() - std::round(bt.pixel.y()));
+      const double p_ideal = 0.5 * std::erfc((kIdealSnr - mf_snr) / std::sqrt(2.0));
+      r.ideal_frames += p_ideal;
+      epm.ideal_frames += p_ideal;
     }
   }
   camera.stop();
@@ -368,6 +395,7 @@ DetectEvalResult run_detect_eval(const DetectEvalConfig& config) {
     er.detected = ep.detected;
     er.visible_frames = ep.visible_frames;
     er.visible_detected = ep.visible_detected;
+    er.ideal_frames = ep.ideal_frames;
     if (ep.beacon_frames > 0) er.mean_snr = ep.sum_snr / static_cast<double>(ep.beacon_frames);
     if (ep.acquired_ns >= 0)
       er.acquisition_s = 1e-9 * static_cast<double>(ep.acquired_ns - ep.first_view_ns);

@@ -48,7 +48,8 @@ struct EpisodeResult {
   double in_view_s = 0;                 // first to last frame in view
   std::int64_t beacon_frames = 0, detected = 0;
   std::int64_t visible_frames = 0, visible_detected = 0;  // of those, SNR >= 5 in a 3x3 aperture
-  double mean_snr = 0;  // the photons' SNR in a 3x3 aperture, mean over its beacon-frames
+  double ideal_frames = 0;  // the beacon-frames an ideal detector would see (DetectEvalResult)
+  double mean_snr = 0;      // the photons' SNR in a 3x3 aperture, mean over its beacon-frames
 };
 
 struct DetectEvalResult {
@@ -61,6 +62,12 @@ struct DetectEvalResult {
   // Beacon-frames whose spot (signal x this frame's scintillation) has an SNR >= 5 in a 3x3
   // aperture: what the photons let any detector see; and of those, detected.
   std::int64_t visible_frames = 0, visible_detected = 0;
+  // The beacon-frames an ideal detector would see, expected: one that knows each spot's true
+  // position and shape and reports it when its matched filter's amplitude lies 4 of its sigmas
+  // above zero (the tracker's floor for a fit in a lit frame; a false alarm in 3e-5 frames). A
+  // frame of expected matched-filter SNR mu (spot_detection_snr) counts Phi(mu - 4). Over the
+  // beacon-frames, the detection rate's bound at that false-alarm rate.
+  double ideal_frames = 0;
   // Per episode (a beacon continuously in view; a teleporting pose starts a new one):
   int beacons_scored = 0;         // episodes with SBR >= min_sbr
   int beacons_acquired = 0;       // of which identified
@@ -102,5 +109,10 @@ nlohmann::json to_json(const DetectEvalResult& r);
 // [-0.5, 0.5] is the true position relative to the nearest pixel centre. Electrons throughout.
 double spot_centroid_crlb_px(double signal_e, double psf_sigma_px, double background_e,
                              double read_noise_e, double frac_x, double frac_y);
+
+// The SNR of the same spot's amplitude, fitted with its position and shape known (the matched
+// filter: signal x sqrt(sum g^2 / var) over the pixels' PSF shares g).
+double spot_detection_snr(double signal_e, double psf_sigma_px, double background_e,
+                          double read_noise_e, double frac_x, double frac_y);
 
 }  // namespace lps::eval

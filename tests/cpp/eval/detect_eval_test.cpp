@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <string>
 
@@ -35,6 +36,20 @@ void expect_clean(const DetectEvalResult& r, std::int64_t correct_per_outlier = 
   EXPECT_EQ(r.beacons_within_half_s, r.beacons_scored);
   ASSERT_TRUE(r.centroid_rmse_px && r.centroid_crlb_px);
   EXPECT_LT(*r.centroid_rmse_px, 1.5 * *r.centroid_crlb_px);
+}
+
+// The ideal detector's SNR, against closed forms: a spot wide against its pixels on a flat
+// background b keeps signal x sqrt(sum g^2 / b), sum g^2 -> 1 / (4 pi (sigma^2 + 1/12)) (the
+// pixel's box widens the PSF); all of a spot in
+// one pixel (sigma -> 0) is a single pixel's signal / sqrt(signal + b + read^2).
+TEST(SpotDetectionSnr, MatchesItsClosedForms) {
+  const double wide = spot_detection_snr(100, 3.0, 1e4, 0, 0, 0);
+  EXPECT_NEAR(wide, 100 * std::sqrt(1 / (4 * M_PI * (9.0 + 1.0 / 12)) / 1e4), 2e-5);
+  EXPECT_NEAR(spot_detection_snr(400, 0.01, 100, 3, 0, 0), 400 / std::sqrt(400 + 100 + 9.0), 1e-6);
+  // The same light split over four pixels (the spot on their corner) reads a weaker filter.
+  EXPECT_LT(spot_detection_snr(200, 0.48, 50, 3, 0.5, 0.5),
+            spot_detection_snr(200, 0.48, 50, 3, 0, 0));
+  EXPECT_DOUBLE_EQ(spot_detection_snr(0, 0.48, 50, 3, 0, 0), 0.0);
 }
 
 // The camera shakes by up to 9 px at 12 Hz: tracks follow the image motion, and where the motion
@@ -81,6 +96,13 @@ TEST(DetectEval, TheDefaultPassIdentifiesEveryBeaconWithinHalfASecond) {
   // Of all its beacon-frames, the fades too: measured 0.957 (0.927 with the 3x3 sum and the
   // fit's floor at SNR 5 in lit frames).
   EXPECT_GE(rate(r.detected, r.beacon_frames), 0.95);
+  // A detector knowing each spot's position, at the tracker's fit floor, would see 0.968 of
+  // them (seeds 1-8): the fades below it are beyond any detector with that false-alarm rate,
+  // and one that detects more than the bound allows is scoring something else.
+  const double ideal = r.ideal_frames / static_cast<double>(r.beacon_frames);
+  EXPECT_LT(ideal, 0.99);
+  EXPECT_GT(ideal, 0.93);
+  EXPECT_LE(rate(r.detected, r.beacon_frames), ideal + 0.005);
 }
 
 // Other draws of the default pass (its beacons' clocks, scintillation, noise): at 800 us a chip
