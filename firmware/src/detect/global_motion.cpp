@@ -12,6 +12,10 @@ namespace lps::detect {
 namespace {
 constexpr double kMinDepthSigma = 6.0;
 constexpr double kHalvesAgreePx = 2.0;
+// A shift this large on an axis without an estimate in the last frame must also be found between
+// this frame and the one before last (from 1 px: the vibration scenario's x, seen only in its lit
+// beacons, which blink, lost true 1 px shifts to it, 0.9979 -> 0.9967 of its beacon-frames).
+constexpr double kRecheckPx = 1.5;
 }  // namespace
 
 GlobalMotion::GlobalMotion(int full_width, int full_height, int bit_depth, MotionConfig config)
@@ -20,7 +24,7 @@ GlobalMotion::GlobalMotion(int full_width, int full_height, int bit_depth, Motio
     throw std::invalid_argument("motion.search_px must be in 2.." +
                                 std::to_string((kMaxCandidates - 1) / 2));
   if (!(config.max_sigma_px > 0)) throw std::invalid_argument("motion.max_sigma_px must be > 0");
-  storage_.assign(2 * static_cast<std::size_t>(full_width + 3 * full_height), 0);
+  storage_.assign(3 * static_cast<std::size_t>(full_width + 3 * full_height), 0);
   std::uint32_t* next = storage_.data();
   for (ProfileSet& set : profiles_) {
     set.col_all = next;
@@ -97,6 +101,7 @@ AxisMotion GlobalMotion::estimate(const std::uint32_t* p, const std::uint32_t* q
 }
 
 AxisMotion GlobalMotion::estimate_axis(const Profile& now, const Profile& before,
+                                       const Profile* older, const AxisMotion& last,
                                        const Profile (&now_halves)[2],
                                        const Profile (&before_halves)[2], double samples_per_bin,
                                        int predicted, AxisMotion (&half)[2]) const noexcept {
@@ -113,6 +118,22 @@ AxisMotion GlobalMotion::estimate_axis(const Profile& now, const Profile& before
     whole = estimate(now.p, before.p, now.n, now.begin, before.begin, predicted - 2 * k,
                      predicted + 2 * k, samples_per_bin);
   if (!whole.valid) return {0, whole.sigma_px, false};
+  // An axis that had no estimate in the last frame (a featureless one: the glints scenario's x,
+  // estimated in 1 of 7 x 10^4 frames) and now reports a shift must also find it between this
+  // frame and the one before last. Over such an axis one-frame glints are the largest things in
+  // the profile, and pairs of them s apart in consecutive frames outweigh everything else in the
+  // cost (a 3 px false shift of a still camera, twice in 9 x 10^4 frames, both halves agreeing);
+  // the frame before last has no glints there. A camera's motion moves every frame's content:
+  // over the two frames by some shift near this one (the last frame's is unknown). An axis
+  // estimated in the last frame is not checked (its two-frame shift would be the two estimates'
+  // sum; checked so, the vibration scenario lost 0.017 of its beacon-frames).
+  if (!last.valid && std::abs(whole.shift_px) >= kRecheckPx) {
+    if (older == nullptr) return {0, std::numeric_limits<double>::infinity(), false};
+    const int c = static_cast<int>(std::lround(whole.shift_px));
+    const AxisMotion two =
+        estimate(now.p, older->p, now.n, now.begin, older->begin, c - k, c + k, samples_per_bin);
+    if (!two.valid) return {0, std::numeric_limits<double>::infinity(), false};
+  }
   // Each half of the view on its own (the left and right columns, for either axis) must find the
   // same shift: a chance alignment of glints, or of one beacon with another's light, happens in
   // one place, a camera's motion moves both halves.
@@ -203,17 +224,23 @@ FrameMotion GlobalMotion::update(const source::FrameView& f) noexcept {
   }
   const source::Window& p = previous_;
   if (have_previous_ && p.width == w.width && p.height == w.height) {
-    const ProfileSet& old = profiles_[1 - current_];
+    const ProfileSet& old = profiles_[(current_ + 2) % 3];
+    const ProfileSet& older = profiles_[(current_ + 1) % 3];
+    const bool three = have_before_previous_;
+    const Profile older_col{older.col_all, w1, before_previous_.x, static_cast<double>(h1)};
+    const Profile older_row{older.row_all, h1, before_previous_.y, static_cast<double>(w1)};
     // x: the column profile, and its left and right halves; y: the row profile, and the row
     // profiles of the left and right columns.
     const double rows = h1, cols = w1;
     const int xn = w1 / 2;
     AxisMotion halves[2];
     m.x = estimate_axis({cur.col_all, w1, w.x, rows}, {old.col_all, w1, p.x, rows},
+                        three ? &older_col : nullptr, last_x_,
                         {{cur.col_all, xn, w.x, rows}, {cur.col_all + xn, w1 - xn, w.x + xn, rows}},
                         {{old.col_all, xn, p.x, rows}, {old.col_all + xn, w1 - xn, p.x + xn, rows}},
                         rows, predicted_x_, halves);
     m.y = estimate_axis({cur.row_all, h1, w.y, cols}, {old.row_all, h1, p.y, cols},
+                        three ? &older_row : nullptr, last_y_,
                         {{cur.row_a, h1, w.y, 0.5 * cols}, {cur.row_b, h1, w.y, 0.5 * cols}},
                         {{old.row_a, h1, p.y, 0.5 * cols}, {old.row_b, h1, p.y, 0.5 * cols}}, cols,
                         predicted_y_, halves);
@@ -231,7 +258,12 @@ FrameMotion GlobalMotion::update(const source::FrameView& f) noexcept {
   }
   predicted_x_ = m.x.valid ? static_cast<int>(std::lround(m.x.shift_px)) : 0;
   predicted_y_ = m.y.valid ? static_cast<int>(std::lround(m.y.shift_px)) : 0;
-  current_ = 1 - current_;
+  last_x_ = m.x;
+  last_y_ = m.y;
+  have_before_previous_ =
+      have_previous_ && previous_.width == w.width && previous_.height == w.height;
+  before_previous_ = previous_;
+  current_ = (current_ + 1) % 3;
   previous_ = w;
   have_previous_ = true;
   return m;

@@ -26,8 +26,12 @@
 // not to the curvature; but two spikes that happen to lie s apart in consecutive frames make a
 // false minimum at s, so the left and right halves of the view must each find the same shift on
 // their own (within 2 px or 3 sigma: roll moves the halves apart), which a chance alignment does
-// not. Assumptions: the view keeps its size between the two frames (otherwise no estimate).
-// Allocation: buffers sized at construction; update() does not allocate.
+// not. Over a featureless axis (no estimate in the last frame) bright glints are the largest
+// things in the profile and pairs of them can line up in both halves: a shift of 1.5 px or more
+// there must also be found between the frame and the one before last, which has no glints at
+// those places (the glints scenario's 3 px false shift of a still camera). Assumptions: the view
+// keeps its size between the two frames (otherwise no estimate). Allocation: buffers sized at
+// construction; update() does not allocate.
 #pragma once
 
 #include <cstdint>
@@ -64,7 +68,7 @@ class GlobalMotion {
   // The motion of this frame's content relative to the previous frame's. Never allocates.
   FrameMotion update(const source::FrameView& frame) noexcept;
   void reset() {
-    have_previous_ = false;
+    have_previous_ = have_before_previous_ = false;
     predicted_x_ = predicted_y_ = 0;
   }
 
@@ -82,18 +86,22 @@ class GlobalMotion {
   };
   AxisMotion estimate(const std::uint32_t* p, const std::uint32_t* q, int n, int begin_p,
                       int begin_q, int s_lo, int s_hi, double samples_per_bin) const noexcept;
-  AxisMotion estimate_axis(const Profile& now, const Profile& before,
-                           const Profile (&now_halves)[2], const Profile (&before_halves)[2],
-                           double samples_per_bin, int predicted,
+  // older: the profile of the frame before last (nullptr: none, or another window), last: the
+  // last frame's estimate on this axis.
+  AxisMotion estimate_axis(const Profile& now, const Profile& before, const Profile* older,
+                           const AxisMotion& last, const Profile (&now_halves)[2],
+                           const Profile (&before_halves)[2], double samples_per_bin, int predicted,
                            AxisMotion (&halves)[2]) const noexcept;
 
   int full_w_, full_h_, bit_depth_;
   MotionConfig config_;
   std::vector<std::uint32_t> storage_;
-  ProfileSet profiles_[2];
-  int current_ = 0;  // profiles_[current_] is filled by this frame
-  source::Window previous_;
+  ProfileSet profiles_[3];
+  int current_ = 0;  // profiles_[current_] is filled by this frame, the next two are older
+  source::Window previous_, before_previous_;
   bool have_previous_ = false;
+  bool have_before_previous_ = false;      // and the frame before it had the same window size
+  AxisMotion last_x_, last_y_;             // the last frame's estimates
   int predicted_x_ = 0, predicted_y_ = 0;  // the last frame's shift, whole pixels
 };
 

@@ -4,7 +4,11 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
+#include <initializer_list>
+#include <random>
+#include <vector>
 
 #include "blink_scene.hpp"
 #include "codebook/cyclic_code.hpp"
@@ -102,6 +106,62 @@ TEST(GlobalMotion, GlintsOnAStillFlatSceneAreNoMotion) {
       ++moved;
   }
   EXPECT_LE(moved, 3) << "seed 5";
+}
+
+// The glints scenario's failure, staged: over a still, featureless field (x has only noise; in
+// the scenario also the horizon, which the column profile does not see) bright one-frame glints
+// are the largest things in the column profile, and pairs of them 3 px apart in consecutive
+// frames, pairs in each half, made a minimum deep enough to pass for a 3 px shift with both
+// halves agreeing (twice in 9 x 10^4 frames there, and every track moved 6 px). A change of
+// motion must now also be found between the frame and the one before last, which has no glints
+// there (without that check this test reads -3.03 +- 0.03 px, as the scenario read -3.02).
+TEST(GlobalMotion, ChanceAlignmentsOfGlintsInBothHalvesAreNoMotion) {
+  constexpr int kW = 1456, kH = 96;
+  std::mt19937_64 rng(17);
+  std::normal_distribution<double> noise(0.0, 6.0);
+  auto frame = [&](std::vector<std::uint16_t>& px,
+                   std::initializer_list<std::array<double, 2>> glints) {
+    px.resize(static_cast<std::size_t>(kW) * kH);
+    for (auto& v : px) v = static_cast<std::uint16_t>(std::lround(300 + noise(rng)));
+    for (const auto& g : glints)
+      for (int y = static_cast<int>(g[1]) - 2; y <= static_cast<int>(g[1]) + 2; ++y)
+        for (int x = static_cast<int>(g[0]) - 2; x <= static_cast<int>(g[0]) + 2; ++x) {
+          const double r2 = (x - g[0]) * (x - g[0]) + (y - g[1]) * (y - g[1]);
+          auto& v = px[static_cast<std::size_t>(y) * kW + x];
+          v = static_cast<std::uint16_t>(std::min(1023.0, v + 700 * std::exp(-r2 / 0.72)));
+        }
+  };
+  std::vector<std::uint16_t> a, b, c, d;
+  frame(a, {});
+  frame(
+      b,
+      {{200.2, 30.4}, {400.6, 70.3}, {600.1, 44.8}, {900.3, 60.2}, {1100.7, 25.5}, {1300.4, 80.1}});
+  // Each 3 px left of one of the last frame's, in other rows.
+  frame(
+      c,
+      {{197.2, 50.4}, {397.6, 20.3}, {597.1, 64.8}, {897.3, 20.2}, {1097.7, 75.5}, {1297.4, 40.1}});
+  frame(d, {});
+  GlobalMotion gm(kW, kH, 10, MotionConfig{});
+  std::int64_t t = 0;
+  std::uint64_t seq = 0;
+  auto view = [&](const std::vector<std::uint16_t>& px) {
+    source::FrameView v;
+    v.pixels = px;
+    v.width = v.stride_px = kW;
+    v.height = kH;
+    v.window = {0, 0, kW, kH};
+    v.timestamp_ns = t += 3'333'333;
+    v.sequence = ++seq;
+    return v;
+  };
+  gm.update(view(a));
+  const FrameMotion mb = gm.update(view(b));
+  EXPECT_FALSE(mb.x.valid && std::abs(mb.x.shift_px) >= 1.0);
+  const FrameMotion mc = gm.update(view(c));
+  EXPECT_FALSE(mc.x.valid && std::abs(mc.x.shift_px) >= 1.0)
+      << "x " << mc.x.shift_px << " +- " << mc.x.sigma_px;
+  const FrameMotion md = gm.update(view(d));
+  EXPECT_FALSE(md.x.valid && std::abs(md.x.shift_px) >= 1.0);
 }
 
 // A jolt: the image moves ~4 px between two frames after a nearly still one, further from the
