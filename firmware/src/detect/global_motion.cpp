@@ -126,8 +126,12 @@ AxisMotion GlobalMotion::estimate_axis(const Profile& now, const Profile& before
   // the frame before last has no glints there. A camera's motion moves every frame's content:
   // over the two frames by some shift near this one (the last frame's is unknown). An axis
   // estimated in the last frame is not checked (its two-frame shift would be the two estimates'
-  // sum; checked so, the vibration scenario lost 0.017 of its beacon-frames).
-  if (!last.valid && std::abs(whole.shift_px) >= kRecheckPx) {
+  // sum; checked so, the vibration scenario lost 0.017 of its beacon-frames), nor one of a camera
+  // that has moved in the last moving_hold_frames (the shaking camera's x, seen only in its lit
+  // beacons, which blink and may be dark in the frame before last: checked, the vibration
+  // scenario's 10^5 frames lost 0.9965 -> 0.9932 of their beacon-frames).
+  if (still_frames_ >= config_.moving_hold_frames && !last.valid &&
+      std::abs(whole.shift_px) >= kRecheckPx) {
     if (older == nullptr) return {0, std::numeric_limits<double>::infinity(), false};
     const int c = static_cast<int>(std::lround(whole.shift_px));
     const AxisMotion two =
@@ -260,6 +264,9 @@ FrameMotion GlobalMotion::update(const source::FrameView& f) noexcept {
   predicted_y_ = m.y.valid ? static_cast<int>(std::lround(m.y.shift_px)) : 0;
   last_x_ = m.x;
   last_y_ = m.y;
+  const bool moved = (m.x.valid && std::abs(m.x.shift_px) > config_.moving_px) ||
+                     (m.y.valid && std::abs(m.y.shift_px) > config_.moving_px);
+  still_frames_ = moved ? 0 : std::min(still_frames_ + 1, 1 << 20);
   have_before_previous_ =
       have_previous_ && previous_.width == w.width && previous_.height == w.height;
   before_previous_ = previous_;

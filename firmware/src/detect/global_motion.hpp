@@ -28,8 +28,9 @@
 // their own (within 2 px or 3 sigma: roll moves the halves apart), which a chance alignment does
 // not. Over a featureless axis (no estimate in the last frame) bright glints are the largest
 // things in the profile and pairs of them can line up in both halves: a shift of 1.5 px or more
-// there must also be found between the frame and the one before last, which has no glints at
-// those places (the glints scenario's 3 px false shift of a still camera). Assumptions: the view
+// there, the camera still for moving_hold_frames before it, must also be found between the frame
+// and the one before last, which has no glints at those places (the glints scenario's 3 px false
+// shift of a still camera). Assumptions: the view
 // keeps its size between the two frames (otherwise no estimate). Allocation: buffers sized at
 // construction; update() does not allocate.
 #pragma once
@@ -70,6 +71,7 @@ class GlobalMotion {
   void reset() {
     have_previous_ = have_before_previous_ = false;
     predicted_x_ = predicted_y_ = 0;
+    still_frames_ = 0;
   }
 
  private:
@@ -102,6 +104,7 @@ class GlobalMotion {
   bool have_previous_ = false;
   bool have_before_previous_ = false;      // and the frame before it had the same window size
   AxisMotion last_x_, last_y_;             // the last frame's estimates
+  int still_frames_ = 0;                   // frames since either axis last moved > moving_px
   int predicted_x_ = 0, predicted_y_ = 0;  // the last frame's shift, whole pixels
 };
 

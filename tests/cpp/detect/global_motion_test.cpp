@@ -154,7 +154,10 @@ TEST(GlobalMotion, ChanceAlignmentsOfGlintsInBothHalvesAreNoMotion) {
     v.sequence = ++seq;
     return v;
   };
-  gm.update(view(a));
+  for (int i = 0; i < 20; ++i) {  // a still camera (the check is for a camera that was still)
+    frame(a, {});
+    gm.update(view(a));
+  }
   const FrameMotion mb = gm.update(view(b));
   EXPECT_FALSE(mb.x.valid && std::abs(mb.x.shift_px) >= 1.0);
   const FrameMotion mc = gm.update(view(c));
