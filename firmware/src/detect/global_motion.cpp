@@ -101,7 +101,7 @@ AxisMotion GlobalMotion::estimate(const std::uint32_t* p, const std::uint32_t* q
 }
 
 AxisMotion GlobalMotion::estimate_axis(const Profile& now, const Profile& before,
-                                       const Profile* older, const AxisMotion& last,
+                                       const Profile* older, bool last_valid,
                                        const Profile (&now_halves)[2],
                                        const Profile (&before_halves)[2], double samples_per_bin,
                                        int predicted, AxisMotion (&half)[2]) const noexcept {
@@ -130,7 +130,7 @@ AxisMotion GlobalMotion::estimate_axis(const Profile& now, const Profile& before
   // that has moved in the last moving_hold_frames (the shaking camera's x, seen only in its lit
   // beacons, which blink and may be dark in the frame before last: checked, the vibration
   // scenario's 10^5 frames lost 0.9965 -> 0.9932 of their beacon-frames).
-  if (still_frames_ >= config_.moving_hold_frames && !last.valid &&
+  if (still_frames_ >= config_.moving_hold_frames && !last_valid &&
       std::abs(whole.shift_px) >= kRecheckPx) {
     if (older == nullptr) return {0, std::numeric_limits<double>::infinity(), false};
     const int c = static_cast<int>(std::lround(whole.shift_px));
@@ -239,12 +239,12 @@ FrameMotion GlobalMotion::update(const source::FrameView& f) noexcept {
     const int xn = w1 / 2;
     AxisMotion halves[2];
     m.x = estimate_axis({cur.col_all, w1, w.x, rows}, {old.col_all, w1, p.x, rows},
-                        three ? &older_col : nullptr, last_x_,
+                        three ? &older_col : nullptr, last_x_valid_,
                         {{cur.col_all, xn, w.x, rows}, {cur.col_all + xn, w1 - xn, w.x + xn, rows}},
                         {{old.col_all, xn, p.x, rows}, {old.col_all + xn, w1 - xn, p.x + xn, rows}},
                         rows, predicted_x_, halves);
     m.y = estimate_axis({cur.row_all, h1, w.y, cols}, {old.row_all, h1, p.y, cols},
-                        three ? &older_row : nullptr, last_y_,
+                        three ? &older_row : nullptr, last_y_valid_,
                         {{cur.row_a, h1, w.y, 0.5 * cols}, {cur.row_b, h1, w.y, 0.5 * cols}},
                         {{old.row_a, h1, p.y, 0.5 * cols}, {old.row_b, h1, p.y, 0.5 * cols}}, cols,
                         predicted_y_, halves);
@@ -262,8 +262,8 @@ FrameMotion GlobalMotion::update(const source::FrameView& f) noexcept {
   }
   predicted_x_ = m.x.valid ? static_cast<int>(std::lround(m.x.shift_px)) : 0;
   predicted_y_ = m.y.valid ? static_cast<int>(std::lround(m.y.shift_px)) : 0;
-  last_x_ = m.x;
-  last_y_ = m.y;
+  last_x_valid_ = m.x.valid;
+  last_y_valid_ = m.y.valid;
   const bool moved = (m.x.valid && std::abs(m.x.shift_px) > config_.moving_px) ||
                      (m.y.valid && std::abs(m.y.shift_px) > config_.moving_px);
   still_frames_ = moved ? 0 : std::min(still_frames_ + 1, 1 << 20);

@@ -30,9 +30,8 @@
 // things in the profile and pairs of them can line up in both halves: a shift of 1.5 px or more
 // there, the camera still for moving_hold_frames before it, must also be found between the frame
 // and the one before last, which has no glints at those places (the glints scenario's 3 px false
-// shift of a still camera). Assumptions: the view
-// keeps its size between the two frames (otherwise no estimate). Allocation: buffers sized at
-// construction; update() does not allocate.
+// shift of a still camera). Assumptions: the view keeps its size between the two frames
+// (otherwise no estimate). Allocation: buffers sized at construction; update() does not allocate.
 #pragma once
 
 #include <cstdint>
@@ -88,10 +87,10 @@ class GlobalMotion {
   };
   AxisMotion estimate(const std::uint32_t* p, const std::uint32_t* q, int n, int begin_p,
                       int begin_q, int s_lo, int s_hi, double samples_per_bin) const noexcept;
-  // older: the profile of the frame before last (nullptr: none, or another window), last: the
-  // last frame's estimate on this axis.
+  // older: the profile of the frame before last (nullptr: none, or another window); last_valid:
+  // the last frame had an estimate on this axis.
   AxisMotion estimate_axis(const Profile& now, const Profile& before, const Profile* older,
-                           const AxisMotion& last, const Profile (&now_halves)[2],
+                           bool last_valid, const Profile (&now_halves)[2],
                            const Profile (&before_halves)[2], double samples_per_bin, int predicted,
                            AxisMotion (&halves)[2]) const noexcept;
 
@@ -102,8 +101,8 @@ class GlobalMotion {
   int current_ = 0;  // profiles_[current_] is filled by this frame, the next two are older
   source::Window previous_, before_previous_;
   bool have_previous_ = false;
-  bool have_before_previous_ = false;      // and the frame before it had the same window size
-  AxisMotion last_x_, last_y_;             // the last frame's estimates
+  bool have_before_previous_ = false;  // and the frame before it had the same window size
+  bool last_x_valid_ = false, last_y_valid_ = false;  // the last frame had an estimate
   int still_frames_ = 0;                   // frames since either axis last moved > moving_px
   int predicted_x_ = 0, predicted_y_ = 0;  // the last frame's shift, whole pixels
 };

@@ -19,8 +19,11 @@
 
 namespace lps::eval {
 
-double spot_centroid_crlb_px(double signal_e, double psf_sigma_px, double background_e,
-                             double read_noise_e, double frac_x, double frac_y) {
+namespace {
+// The Fisher information of a pixel-integrated Gaussian spot's (x, y, amplitude per electron of
+// signal); frac_x/y as in spot_centroid_crlb_px.
+Eigen::Matrix3d spot_information(double signal_e, double psf_sigma_px, double background_e,
+                                 double read_noise_e, double frac_x, double frac_y) {
   const double s = psf_sigma_px;
   auto cdf = [s](double z) { return 0.5 * std::erfc(-z / (s * std::sqrt(2.0))); };
   auto pdf = [s](double z) { return std::exp(-0.5 * z * z / (s * s)) / (s * std::sqrt(2 * M_PI)); };
@@ -37,23 +40,22 @@ double spot_centroid_crlb_px(double signal_e, double psf_sigma_px, double backgr
       f += j * j.transpose() / var;
     }
   }
-  return std::sqrt(f.inverse()(0, 0));
+  return f;
+}
+}  // namespace
+
+double spot_centroid_crlb_px(double signal_e, double psf_sigma_px, double background_e,
+                             double read_noise_e, double frac_x, double frac_y) {
+  return std::sqrt(
+      spot_information(signal_e, psf_sigma_px, background_e, read_noise_e, frac_x, frac_y)
+          .inverse()(0, 0));
 }
 
 double spot_detection_snr(double signal_e, double psf_sigma_px, double background_e,
                           double read_noise_e, double frac_x, double frac_y) {
-  const double s = psf_sigma_px;
-  auto cdf = [s](double z) { return 0.5 * std::erfc(-z / (s * std::sqrt(2.0))); };
-  const int r = static_cast<int>(std::ceil(5 * s)) + 2;
-  double info = 0;  // Fisher information of the amplitude, per electron^2 of signal
-  for (int y = -r; y <= r; ++y) {
-    const double gy = cdf(y + 0.5 - frac_y) - cdf(y - 0.5 - frac_y);
-    for (int x = -r; x <= r; ++x) {
-      const double g = gy * (cdf(x + 0.5 - frac_x) - cdf(x - 0.5 - frac_x));
-      info += g * g / (signal_e * g + background_e + read_noise_e * read_noise_e);
-    }
-  }
-  return signal_e * std::sqrt(info);
+  // The amplitude's own information: its position and shape known.
+  return signal_e * std::sqrt(spot_information(signal_e, psf_sigma_px, background_e, read_noise_e,
+                                               frac_x, frac_y)(2, 2));
 }
 
 namespace {
